@@ -101,11 +101,17 @@ def _design_suspension(argv):
     return design_suspension_main(argv)
 
 
+def _plan_speed(argv):
+    from .ocp.cli import plan_speed_main
+    return plan_speed_main(argv)
+
+
 #: Subcommands that own their argument parsing: name -> (function(argv) -> int, help).
 SUBCOMMANDS = {
     "study": (_study, "run a parameter study from a TOML file"),
     "design-seat": (_design_seat, "optimise seat cushion/backrest parameters with IPOPT"),
     "design-suspension": (_design_suspension, "optimise suspension springs/dampers with IPOPT"),
+    "plan-speed": (_plan_speed, "plan a comfort-optimal speed profile over a road with IPOPT"),
 }
 
 
