@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["parser", "run", "save_summary", "spearman", "discordant_pairs", "find_optimum",
-           "DEFAULT_SEAT", "upright_mask", "plt"]
+           "design_optimum", "DEFAULT_SEAT", "upright_mask", "plt"]
 
 #: The paper's seat cushion (Table 5): k_seat (N/m), b_seat (N s/m).
 DEFAULT_SEAT = (80e3, 1350.0)
@@ -108,16 +108,50 @@ def discordant_pairs(labels, a, b, *, rel_tol=0.0):
     return out
 
 
-def find_optimum(path=None):
+def find_optimum(path=None, *, out=None):
     """The seat optimum of issue #5 as ``(k_seat, b_seat)``, or None.
 
-    Looks at ``path`` (a JSON file with ``k_seat`` and ``b_seat``), else at
-    ``out/ocp/seat_optimum.json``; the optimal-control package (``passenger_ocp.ocp``)
-    publishes no optimum in this checkout.
+    Looks at ``path`` (a JSON file with ``k_seat`` and ``b_seat``, e.g. written by
+    :func:`design_optimum` or by ``passenger-ocp design-seat``), else at
+    ``<out>/seat_optimum.json``.
     """
-    candidates = [Path(path)] if path else [Path("out/ocp/seat_optimum.json")]
+    candidates = [Path(path)] if path else ([Path(out) / "seat_optimum.json"] if out else [])
     for p in candidates:
         if p.is_file():
             data = json.loads(p.read_text())
             return float(data["k_seat"]), float(data["b_seat"])
     return None
+
+
+def design_optimum(out, *, k_bounds, b_bounds, speed=5.0, height=0.02, length=3.7,
+                   duration=3.5, dt=5e-3, lead=0.5, travel_limit=0.02):
+    """Solve the issue #5 seat design on a study's own hump and write its JSON.
+
+    The scenario is the one of the ``seat_hump`` evaluator's defaults (a circular hump
+    ``length`` x ``height`` m, 2.5 m ahead at 5 m/s: ``lead`` = 2.5 m / speed, ``duration``
+    s sampled at ``dt``); variables ``k_seat`` (N/m) and ``b_seat`` (N s/m) within the
+    map's bounds; the seat-travel limit of :func:`passenger_ocp.ocp.seat_problem`
+    (``travel_limit`` m of cushion compression, static sag included). Writes
+    ``<out>/seat_optimum.json`` with the optimum, the optimizer's and the verified (exact
+    re-simulated) index before and after and the solver statistics; returns that dict.
+    """
+    from passenger_ocp.ocp import design_seat, hump_scenario
+
+    sc = hump_scenario(speed=speed, length=length, height=height, shape="circular",
+                       duration=duration, dt=dt, lead=lead)
+    t0 = time.perf_counter()
+    res = design_seat(variables={"k_seat": tuple(k_bounds), "b_seat": tuple(b_bounds)},
+                      scenarios=[sc], travel_limit=travel_limit)
+    wall = time.perf_counter() - t0
+    print(res.summary(), flush=True)
+    data = {"k_seat": float(res.parameters["k_seat"]), "b_seat": float(res.parameters["b_seat"]),
+            "bounds": {"k_seat": list(map(float, k_bounds)),
+                       "b_seat": list(map(float, b_bounds))},
+            "travel_limit": float(travel_limit), "scenario": sc.description,
+            "status": res.status, "iterations": int(res.iterations), "wall_s": wall,
+            "objective": {k: float(v) for k, v in res.objective.items()}}
+    path = Path(out) / "seat_optimum.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(data, indent=2))
+    print(f"#5 optimum -> {path}")
+    return data

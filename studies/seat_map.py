@@ -4,9 +4,12 @@ Runs ``k_seat x b_seat`` with :func:`passenger_ocp.studies.evaluators.seat_hump`
 (0.02 m x 3.7 m circular hump at 5 m/s, 3.5 s, smooth elements) and plots maps of the
 internal-displacement index, the seat-surface Wk r.m.s. and VDV and the cushion travel,
 with the paper's seat (80 kN/m, 1350 N s/m) and, if available, the issue #5 optimum
-marked.
+marked. The optimum is solved here (:func:`passenger_ocp.ocp.design_seat` on this map's own
+hump, within the map's bounds, under the 20 mm seat-travel limit) unless ``--optimum``
+gives a JSON file of one or ``--no-design`` is set; the study's evaluator is then run at
+the optimum so that the two can be compared on the map's own metric.
 
-    python studies/seat_map.py [--out out/studies] [--fine] [--nk 5 --nb 4]
+    python studies/seat_map.py [--out out/studies] [--fine] [--nk 5 --nb 4] [--no-design]
 """
 
 from __future__ import annotations
@@ -24,6 +27,9 @@ def main(argv=None):
     ap.add_argument("--nk", type=int, default=None, help="number of k_seat values (default 5)")
     ap.add_argument("--nb", type=int, default=None, help="number of b_seat values (default 4)")
     ap.add_argument("--optimum", default=None, help="JSON with the #5 optimum (k_seat, b_seat)")
+    ap.add_argument("--no-design", action="store_true", help="do not solve the #5 seat "
+                    "design (mark an optimum only if --optimum or <out>/seat_optimum.json "
+                    "exists)")
     args = ap.parse_args(argv)
     nk = args.nk or (9 if args.fine else 5)
     nb = args.nb or (7 if args.fine else 4)
@@ -32,7 +38,14 @@ def main(argv=None):
     study = make_study(NAME, "seat_hump", grid={"k_seat": k, "b_seat": b},
                        description="seat cushion k x b over a 0.02 m hump at 5 m/s")
     ds = C.run(study, args)
-    opt = C.find_optimum(args.optimum)
+    if args.optimum is None and not args.no_design:
+        C.design_optimum(args.out, k_bounds=(k[0], k[-1]), b_bounds=(b[0], b[-1]))
+    opt = C.find_optimum(args.optimum, out=args.out)
+    at_opt = None
+    if opt is not None:
+        from passenger_ocp.studies.evaluators import seat_hump
+
+        at_opt = seat_hump({"k_seat": opt[0], "b_seat": opt[1]}, 0)
     ok = C.upright_mask(ds)
     plt = C.plt()
     fig, axes = plt.subplots(2, 2, figsize=(10, 8), constrained_layout=True)
@@ -53,7 +66,8 @@ def main(argv=None):
         i, j = np.unravel_index(np.nanargmin(z), z.shape)
         ax.plot(b[j], k[i] / 1e3, "rv", ms=10, mec="k", label="grid best")
         if opt is not None:
-            ax.plot(opt[1], opt[0] / 1e3, "co", ms=10, mec="k", label="#5 optimum")
+            ax.plot(opt[1], opt[0] / 1e3, "o", ms=16, mfc="none", mec="c", mew=2.5,
+                    label="#5 optimum (OCP)")
         ax.legend(fontsize=7, loc="lower left")
         ax.set_title(label)
         summary["best"][m] = {"k_seat": float(k[i]), "b_seat": float(b[j]),
@@ -63,7 +77,14 @@ def main(argv=None):
     png = f"{args.out}/{NAME}.png"
     fig.savefig(png, dpi=120)
     print(f"plot -> {png}")
-    summary["optimum_5"] = opt
+    summary["optimum_5"] = None if opt is None else {
+        "k_seat": opt[0], "b_seat": opt[1], "metrics": at_opt}
+    if at_opt is not None:
+        best = summary["best"]["index"]
+        print(f"  #5 optimum k_seat = {opt[0]:.4g} N/m, b_seat = {opt[1]:.4g} N s/m: study "
+              f"index {at_opt['index']:.5g} J vs grid best {best['value']:.5g} J "
+              f"({at_opt['index'] / best['value'] - 1:+.2%}); cushion travel "
+              f"{at_opt['cushion_travel'] * 1e3:.2f} mm")
     for m, v in summary["best"].items():
         print(f"  best {m:15s}: k_seat = {v['k_seat']:.3g} N/m, b_seat = {v['b_seat']:.3g} "
               f"N s/m ({v['value']:.4g})")

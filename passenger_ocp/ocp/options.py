@@ -52,6 +52,11 @@ class IpoptOptions:
         10x slower on the collocation KKT systems of the passenger model.
     mumps_pivot_order : int
         MUMPS ordering (default 5 = METIS; 7 = automatic).
+    bound_relax_factor : float
+        IPOPT's relaxation of the bounds (default 0: none). IPOPT's own default (1e-8 of
+        each scaled bound) let an optimum at a bound come back outside it (a seat cushion
+        of 29999.997 N/m for a lower bound of 30000, measured); with 0 the design stays
+        within the user's bounds, at the same iteration counts on the package's problems.
     extra : tuple of (str, object)
         Further IPOPT options as ``(name, value)`` pairs, passed verbatim.
 
@@ -74,6 +79,7 @@ class IpoptOptions:
     max_wall_time: float = 1e20
     mumps_scaling: int = 8
     mumps_pivot_order: int = 5
+    bound_relax_factor: float = 0.0
     extra: tuple = ()
 
     def __post_init__(self):
@@ -101,6 +107,11 @@ class IpoptOptions:
         if self.mu_strategy not in _MU:
             raise ParameterError(f"IpoptOptions.mu_strategy must be one of {_MU}, "
                                  f"got {self.mu_strategy!r}")
+        v = self.bound_relax_factor
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
+                or v < 0:
+            raise ParameterError(f"IpoptOptions.bound_relax_factor must be a number >= 0, "
+                                 f"got {v!r}")
         extra = self.extra
         if isinstance(extra, dict):
             extra = tuple(extra.items())
@@ -131,6 +142,7 @@ class IpoptOptions:
             "mu_strategy": self.mu_strategy,
             "mu_init": self.mu_init,
             "max_wall_time": self.max_wall_time,
+            "bound_relax_factor": float(self.bound_relax_factor),
             "sb": "yes",
         }
         if self.linear_solver == "mumps":
