@@ -1,63 +1,14 @@
-"""Ride-comfort evaluation of the passenger (ISO 2631-1 / ISO 8041-1 weightings and metrics)."""
+"""Ride-comfort evaluation of the passenger.
+
+* :mod:`.iso2631` -- ISO 2631-1 / ISO 8041-1 frequency weightings (exact analog filters,
+  sampled-signal filters, CasADi and python-control state-space forms) and metrics
+  (weighted r.m.s., running r.m.s./MTVV, VDV, crest factor, multiplying factors, vibration
+  total value, comfort reactions); every public name is re-exported here.
+* :mod:`.index` -- the internal-displacement-deviation comfort index (imported as
+  ``passenger_ocp.comfort.index``).
+"""
 
 from . import iso2631
-from .iso2631 import (
-    WEIGHTING_NAMES,
-    WeightingParameters,
-    weighting_parameters,
-    third_octave_frequencies,
-    weighting,
-    weighting_tf,
-    weighting_ss,
-    WeightingStateSpace,
-    weighting_state_space,
-    casadi_weighting_filter,
-    weighting_sos,
-    oversampling_factor,
-    weight_signal,
-    rms,
-    running_rms,
-    mtvv,
-    vdv,
-    crest_factor,
-    MULTIPLYING_FACTORS,
-    multiplying_factor,
-    vibration_total_value,
-    COMFORT_REACTIONS,
-    comfort_reaction,
-    default_comfort_channels,
-    SignalComfort,
-    ComfortReport,
-    passenger_comfort,
-)
+from .iso2631 import *  # noqa: F401,F403 -- the public names of iso2631, listed in its __all__
 
-__all__ = [
-    "iso2631",
-    "WEIGHTING_NAMES",
-    "WeightingParameters",
-    "weighting_parameters",
-    "third_octave_frequencies",
-    "weighting",
-    "weighting_tf",
-    "weighting_ss",
-    "WeightingStateSpace",
-    "weighting_state_space",
-    "casadi_weighting_filter",
-    "weighting_sos",
-    "oversampling_factor",
-    "weight_signal",
-    "rms",
-    "running_rms",
-    "mtvv",
-    "vdv",
-    "crest_factor",
-    "MULTIPLYING_FACTORS",
-    "multiplying_factor",
-    "vibration_total_value",
-    "COMFORT_REACTIONS",
-    "comfort_reaction",
-    "default_comfort_channels",
-    "SignalComfort",
-    "ComfortReport",
-    "passenger_comfort",
-]
+__all__ = ["iso2631", *iso2631.__all__]
