@@ -1,8 +1,15 @@
 """The ``passenger-ocp`` command line.
 
-``passenger-ocp`` (or ``passenger-ocp run``) runs the main job on defaults: settle the
-passenger under gravity, report the equilibrium, run a heave impulse and save its plot.
-``passenger-ocp study FILE.toml`` runs a parameter study (see ``docs/studies.md``).
+``passenger-ocp`` (or ``passenger-ocp run``) runs the main job on defaults: the seat
+design of issue #5 (what ``passenger-ocp design-seat`` does without arguments -- hip
+cushion and backrest pads optimized with IPOPT for the internal-displacement index on the
+default scenario, the half-car over a 3 cm bump at 36 km/h, with a 20 mm seat-travel
+limit; IPOPT progress, ``summary.json`` and before/after plots in ``out/``). It takes
+``design-seat``'s flags (``passenger-ocp run --help``).
+``passenger-ocp equilibrium`` is the former default job: settle the passenger under
+gravity, report the equilibrium, run a heave impulse and save its plot.
+``passenger-ocp study FILE.toml`` runs a parameter study (see ``docs/studies.md``);
+``design-seat`` / ``design-suspension`` are the design problems (``passenger_ocp.ocp``).
 """
 
 from __future__ import annotations
@@ -29,7 +36,11 @@ def _equilibrium_report(model, eq):
     }
 
 
-def cmd_run(args):
+def cmd_equilibrium(args):
+    """Static equilibrium under gravity, then a heave impulse (``passenger-ocp equilibrium``).
+
+    Writes ``equilibrium.json`` and ``heave_impulse_axial.png`` into ``args.out``.
+    """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -70,20 +81,47 @@ def cmd_run(args):
     return 0
 
 
+#: Output directory of the default job (``passenger-ocp`` / ``passenger-ocp run``).
+MAIN_JOB_OUTPUT = "out"
+
+
 def build_parser():
-    parser = argparse.ArgumentParser(prog="passenger-ocp", description=__doc__.splitlines()[0])
+    """The top-level parser (for ``--help`` and unknown commands)."""
+    parser = argparse.ArgumentParser(
+        prog="passenger-ocp", description=__doc__.splitlines()[0],
+        epilog="Without a command (or with 'run'): the seat design on the default scenario, "
+               f"output in {MAIN_JOB_OUTPUT}/ (flags: passenger-ocp run --help).")
     sub = parser.add_subparsers(dest="command")
-    run = sub.add_parser("run", help="equilibrium + heave impulse (the default job)")
+    sub.add_parser("run", help="seat design on the default scenario (the default job; "
+                               "takes design-seat's flags)", add_help=False)
     for name, (_fn, helptext) in SUBCOMMANDS.items():
         sub.add_parser(name, help=helptext, add_help=False)
-    for p in (parser, run):
-        p.add_argument("--out", default="out", help="output directory (default: out)")
-        p.add_argument("--params", default=None, help="parameter TOML file")
-        p.add_argument("--area", type=float, default=1e-4,
-                       help="impulse area = base displacement, m (default 1e-4)")
-        p.add_argument("--duration", type=float, default=0.01, help="pulse length, s")
-        p.add_argument("--t-end", dest="t_end", type=float, default=2.0, help="duration, s")
     return parser
+
+
+def _equilibrium_parser():
+    p = argparse.ArgumentParser(prog="passenger-ocp equilibrium",
+                                description="Static equilibrium under gravity, then a heave "
+                                            "impulse; writes equilibrium.json and "
+                                            "heave_impulse_axial.png.")
+    p.add_argument("--out", default="out", help="output directory (default: out)")
+    p.add_argument("--params", default=None, help="parameter TOML file")
+    p.add_argument("--area", type=float, default=1e-4,
+                   help="impulse area = base displacement, m (default 1e-4)")
+    p.add_argument("--duration", type=float, default=0.01, help="pulse length, s")
+    p.add_argument("--t-end", dest="t_end", type=float, default=2.0, help="duration, s")
+    return p
+
+
+def _equilibrium(argv):
+    return cmd_equilibrium(_equilibrium_parser().parse_args(argv))
+
+
+def main_job(argv=()):
+    """The default job: :func:`passenger_ocp.ocp.cli.design_seat_main` with its output in
+    :data:`MAIN_JOB_OUTPUT` (``argv`` = further design-seat flags, which override it)."""
+    from .ocp.cli import design_seat_main
+    return design_seat_main(["--output", MAIN_JOB_OUTPUT, *argv])
 
 
 def _study(argv):
@@ -108,6 +146,8 @@ def _plan_speed(argv):
 
 #: Subcommands that own their argument parsing: name -> (function(argv) -> int, help).
 SUBCOMMANDS = {
+    "equilibrium": (_equilibrium, "static equilibrium + heave impulse report (the former "
+                                  "default job)"),
     "study": (_study, "run a parameter study from a TOML file"),
     "design-seat": (_design_seat, "optimise seat cushion/backrest parameters with IPOPT"),
     "design-suspension": (_design_suspension, "optimise suspension springs/dampers with IPOPT"),
@@ -119,12 +159,14 @@ def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] in SUBCOMMANDS:
         return SUBCOMMANDS[argv[0]][0](argv[1:])
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if args.command in (None, "run"):
-        return cmd_run(args)
-    parser.error(f"unknown command {args.command!r}")
-    return 2
+    if argv and argv[0] in ("-h", "--help"):
+        build_parser().print_help()
+        return 0
+    if argv and argv[0] == "run":
+        return main_job(argv[1:])
+    if argv and not argv[0].startswith("-"):
+        build_parser().error(f"unknown command {argv[0]!r}")
+    return main_job(argv)
 
 
 if __name__ == "__main__":
