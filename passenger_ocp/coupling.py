@@ -96,12 +96,13 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 
 import casadi as ca
 import numpy as np
 
 from .errors import EquilibriumError, InputShapeError, ParameterError, SignalError, SolverError
-from .model import PassengerModel
+from .model import _COMPILED_CVODES, PassengerModel
 from .names import BODIES as _BODIES
 from .names import input_names as _p_inputs
 from .names import output_names as _p_outputs
@@ -525,7 +526,7 @@ class CoupledModel:
     # ---- simulation --------------------------------------------------------------------------
     def simulate(self, road=None, *, speed=10.0, t=None, t_end=None, dt=0.005, start=0.0,
                  inputs=None, x0=None, p=None, smooth=False, rtol=1e-6, atol=1e-8,
-                 max_step=None, max_num_steps=1000000):
+                 max_step=None, max_num_steps=1000000, compiled=False):
         """Simulate the coupled system over a road with CVODES (compiled, one call).
 
         Parameters
@@ -557,6 +558,15 @@ class CoupledModel:
             between two output times is not stepped over (as in ``vehicle.simulate``).
         max_num_steps : int
             CVODES step limit.
+        compiled : bool
+            Evaluate the coupled dynamics and their Jacobian as C code compiled with the
+            system C compiler (:mod:`passenger_ocp.compiled`), with a dense LU Newton
+            solver, instead of CasADi's virtual machine with the sparse QR. Same model and
+            tolerances; the results agree with ``compiled=False`` to the integration
+            tolerance (tested). The first use on a machine (per road, coupling and form)
+            compiles for about 15-20 s and caches the library on disk
+            (``$PASSENGER_OCP_CACHE``, default ``~/.cache/passenger_ocp``); without a C
+            compiler it warns and falls back to ``compiled=False``.
 
         Returns
         -------
@@ -577,7 +587,7 @@ class CoupledModel:
             return self._sim_cache[key].simulate(
                 speed=speed, t=t, t_end=t_end, dt=dt, start=start, inputs=inputs, x0=x0, p=p,
                 smooth=smooth, rtol=rtol, atol=atol, max_step=max_step,
-                max_num_steps=max_num_steps)
+                max_num_steps=max_num_steps, compiled=compiled)
         tg = _time_grid(t, t_end, dt)
         pv = self._p(p)
         car = self.car
@@ -621,9 +631,17 @@ class CoupledModel:
             raise InputShapeError(f"max_step must be a positive time in s, got {max_step!r}")
         opts["max_step_size"] = float(max_step)
         f = self.f_smooth if smooth else self.f
-        xs = ca.SX.sym("x", self.nx)
-        us = ca.SX.sym("u", self.nu)
-        ps = ca.SX.sym("p", pv.size)
+        F = self._compiled_f(smooth) if compiled else None
+        if F is None:
+            xs = ca.SX.sym("x", self.nx)
+            us = ca.SX.sym("u", self.nu)
+            ps = ca.SX.sym("p", pv.size)
+        else:
+            xs, us, ps = (ca.MX.sym("x", self.nx), ca.MX.sym("u", self.nu),
+                          ca.MX.sym("p", pv.size))
+            f = F
+            del opts["expand"]
+            opts.update(_COMPILED_CVODES)
         dae = {"x": xs, "u": us, "p": ps, "ode": f(xs, us, ps)}
         integ = ca.integrator("coupled_sim", "cvodes", dae, float(tg[0]), tg[1:], opts)
         tic = time.perf_counter()
@@ -639,6 +657,20 @@ class CoupledModel:
                             wall_time=wall, aliases=self.aliases)
         res.stats = integ.stats()
         return res
+
+    def _compiled_f(self, smooth):
+        """Compiled copy of :attr:`f` / :attr:`f_smooth`, or None (with a warning) when no
+        C compiler is available."""
+        from .compiled import CompilerUnavailableError, compiled
+        cache = self.__dict__.setdefault("_cfun", {})
+        if smooth not in cache:
+            try:
+                cache[smooth] = compiled(self.f_smooth if smooth else self.f)
+            except CompilerUnavailableError as err:
+                warnings.warn(f"compiled=True: {err}; using CasADi's virtual machine",
+                              RuntimeWarning, stacklevel=3)
+                cache[smooth] = None
+        return cache[smooth]
 
     def __repr__(self):
         return (f"CoupledModel(coupling={self.coupling!r}, road={self.road!r}, "

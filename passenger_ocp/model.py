@@ -32,6 +32,12 @@ from .parameters import PassengerParameters
 __all__ = ["PassengerModel", "Equilibrium", "one_sided"]
 
 _IDX = {n: i for i, n in enumerate(state_names)}
+
+#: CVODES options of the compiled path (``simulate(..., compiled=True)``): dense LAPACK LU
+#: without equilibration (measured faster than the sparse QR for these 83 states once the
+#: Jacobian is compiled; benchmarks/bench_passenger.py).
+_COMPILED_CVODES = {"linear_solver": "lapacklu",
+                    "linear_solver_options": {"equilibration": False}}
 _FORCE_OUT = [i for i, n in enumerate(output_names) if n.endswith("_force")]
 _NB = len(BODIES)
 
@@ -685,18 +691,39 @@ class PassengerModel:
     # ------------------------------------------------------------------------------
     # simulation
     # ------------------------------------------------------------------------------
-    def _integrator(self, tgrid, *, rtol, atol, smooth):
-        key = (tuple(np.round(tgrid, 14)), rtol, atol, smooth)
+    def _compiled_dynamics(self, smooth):
+        """The compiled (C) copy of :attr:`dynamics` / :attr:`dynamics_smooth`, or None
+        with a warning when no C compiler is available (:mod:`passenger_ocp.compiled`)."""
+        from .compiled import CompilerUnavailableError, compiled
+        cache = self.__dict__.setdefault("_cfun", {})
+        if smooth not in cache:
+            try:
+                cache[smooth] = compiled(self.dynamics_smooth if smooth else self.dynamics)
+            except CompilerUnavailableError as err:
+                warnings.warn(f"compiled=True: {err}; using CasADi's virtual machine",
+                              RuntimeWarning, stacklevel=4)
+                cache[smooth] = None
+        return cache[smooth]
+
+    def _integrator(self, tgrid, *, rtol, atol, smooth, compiled=False):
+        F = self._compiled_dynamics(smooth) if compiled else None
+        key = (tuple(np.round(tgrid, 14)), rtol, atol, smooth, F is not None)
         cache = self.__dict__.setdefault("_int_cache", {})
         if key in cache:
             return cache[key]
-        xs, _, ps = self._sym
-        t = ca.SX.sym("t")
-        ab = ca.SX.sym("ab", 6)            # u(t) = a + t * b on each interval
-        uu = ab[:3] + t * ab[3:]
-        f = self.dynamics_smooth if smooth else self.dynamics
-        dae = {"x": xs, "t": t, "u": ab, "p": ps, "ode": f(xs, uu, ps)}
         opts = {"reltol": rtol, "abstol": atol, "max_num_steps": 200000}
+        if F is None:
+            xs, _, ps = self._sym
+            t = ca.SX.sym("t")
+            ab = ca.SX.sym("ab", 6)            # u(t) = a + t * b on each interval
+            f = self.dynamics_smooth if smooth else self.dynamics
+        else:
+            xs, ps, t, ab = (ca.MX.sym("x", self.nx), ca.MX.sym("p", self.np), ca.MX.sym("t"),
+                             ca.MX.sym("ab", 6))
+            f = F
+            opts.update(_COMPILED_CVODES)
+        uu = ab[:3] + t * ab[3:]
+        dae = {"x": xs, "t": t, "u": ab, "p": ps, "ode": f(xs, uu, ps)}
         integ = ca.integrator("passenger_sim", "cvodes", dae, float(tgrid[0]),
                               list(map(float, tgrid[1:])), opts)
         if len(cache) > 16:
@@ -704,31 +731,35 @@ class PassengerModel:
         cache[key] = integ
         return integ
 
-    def _integrate_spline(self, x0, t, u, p, *, rtol, atol, smooth):
-        xs, _, ps = self._sym
-        tt = ca.SX.sym("t")
+    def _integrate_spline(self, x0, t, u, p, *, rtol, atol, smooth, compiled=False):
         spl = ca.interpolant("u_of_t", "bspline", [t], np.asarray(u, dtype=float).ravel())
-        f = self.dynamics_smooth if smooth else self.dynamics
+        F = self._compiled_dynamics(smooth) if compiled else None
+        f = F if F is not None else (self.dynamics_smooth if smooth else self.dynamics)
         x = ca.MX.sym("x", self.nx)
         pm = ca.MX.sym("p", self.np)
         tm = ca.MX.sym("t")
         dae = {"x": x, "t": tm, "p": pm, "ode": f(x, spl(tm), pm)}
+        opts = {"reltol": rtol, "abstol": atol, "max_num_steps": 2000000}
+        if F is None:
+            opts["expand"] = True        # SX throughout: about 2x faster than MX
+        else:
+            opts.update(_COMPILED_CVODES)
         integ = ca.integrator("passenger_sim_spline", "cvodes", dae, float(t[0]),
-                              list(map(float, t[1:])),
-                              {"reltol": rtol, "abstol": atol, "max_num_steps": 2000000,
-                               "expand": True})   # SX throughout: about 2x faster
+                              list(map(float, t[1:])), opts)
         try:
             out = integ(x0=x0, p=p)
         except RuntimeError as err:
             raise SolverError(f"CVODES failed: {err}", status=str(err),
                               stats=integ.stats()) from err
-        del tt
+        self._last_stats = integ.stats()
         return np.vstack([x0, np.asarray(out["xf"]).T])
 
-    def _integrate(self, x0, t, u, p, *, rtol, atol, smooth=False, hold="linear"):
+    def _integrate(self, x0, t, u, p, *, rtol, atol, smooth=False, hold="linear",
+                   compiled=False):
         t = np.asarray(t, dtype=float)
         if hold == "spline" and t.size >= 8:       # a cubic B-spline needs 8 samples
-            return self._integrate_spline(x0, t, u, p, rtol=rtol, atol=atol, smooth=smooth)
+            return self._integrate_spline(x0, t, u, p, rtol=rtol, atol=atol, smooth=smooth,
+                                          compiled=compiled)
         h = np.diff(t)
         if hold in ("linear", "spline"):
             b = np.diff(u, axis=0) / h[:, None]
@@ -736,12 +767,13 @@ class PassengerModel:
         else:
             b = np.zeros((len(h), 3))
             a = u[:-1]
-        integ = self._integrator(t, rtol=rtol, atol=atol, smooth=smooth)
+        integ = self._integrator(t, rtol=rtol, atol=atol, smooth=smooth, compiled=compiled)
         try:
             out = integ(x0=x0, p=p, u=np.hstack([a, b]).T)
         except RuntimeError as err:
             raise SolverError(f"CVODES failed: {err}", status=str(err),
                               stats=integ.stats()) from err
+        self._last_stats = integ.stats()
         xf = np.asarray(out["xf"]).T
         return np.vstack([x0, xf])
 
@@ -756,7 +788,7 @@ class PassengerModel:
         return float(np.degrees(np.max(np.abs(result.x[:, th] - ref[th]))))
 
     def simulate(self, t, u, x0=None, *, p=None, rtol=1e-8, atol=1e-10, smooth=False,
-                 hold="spline"):
+                 hold="spline", compiled=False):
         """Integrate the nonlinear model over sampled input histories with CVODES.
 
         Parameters
@@ -781,6 +813,15 @@ class PassengerModel:
             ``'linear'`` or ``'zoh'``, piecewise linear or constant, exact for such
             inputs, restarting CVODES at every sample (about 10x more expensive).
             Histories of fewer than 8 samples are always piecewise linear.
+        compiled : bool
+            Evaluate the dynamics and their Jacobian (CVODES's Newton matrix) as C code
+            compiled with the system C compiler (:mod:`passenger_ocp.compiled`) instead of
+            CasADi's virtual machine, with a dense LU Newton solver. Same model and
+            tolerances; results agree with ``compiled=False`` to the integration
+            tolerance (tested). The first use on a machine compiles (about 10 s per
+            form, exact or smooth) and caches the library on disk
+            (``$PASSENGER_OCP_CACHE``, default ``~/.cache/passenger_ocp``); without a C
+            compiler it warns and falls back to ``compiled=False``.
 
         Returns
         -------
@@ -817,12 +858,14 @@ class PassengerModel:
         if x0.shape != (self.nx,):
             raise InputShapeError(f"x0 must have {self.nx} entries, got shape {x0.shape}")
         tic = time.perf_counter()
-        X = self._integrate(x0, t, u, pv, rtol=rtol, atol=atol, smooth=smooth, hold=hold)
+        X = self._integrate(x0, t, u, pv, rtol=rtol, atol=atol, smooth=smooth, hold=hold,
+                            compiled=bool(compiled))
         wall = time.perf_counter() - tic
         outf = self.outputs_smooth if smooth else self.outputs
         Y = np.asarray(outf.map(t.size)(X.T, u.T, np.tile(pv[:, None], (1, t.size)))).T
         res = SimulationResult(t, X, u, Y, state_names, input_names, output_names,
                                wall_time=wall)
+        res.stats = dict(self._last_stats)       # CVODES counters (nsteps, nfevals, ...)
         rot = self.posture_deviation(res)
         if rot > self.max_rotation_deg:
             warnings.warn(
