@@ -224,6 +224,11 @@ class DesignResult:
                  f"{o['optimal_optimizer']:.6g}",
                  f"objective (verified):  {o['initial_verified']:.6g} -> "
                  f"{o['optimal_verified']:.6g}  ({100 * self.improvement:+.2f} % reduction)"]
+        if len(self.per_scenario) > 1:
+            weights = {s.name: s.weight for s in self.problem.scenarios}
+            for n, v in self.per_scenario.items():
+                lines.append(f"  scenario {n} (weight {weights[n]:g}): verified "
+                             f"{v['initial_verified']:.6g} -> {v['optimal_verified']:.6g}")
         w = max(len(n) for n in self.parameters)
         for n, v in self.parameters.items():
             lo, hi = self.bounds[n]

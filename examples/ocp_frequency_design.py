@@ -1,0 +1,53 @@
+"""Frequency-domain suspension + seat design for a stationary ISO 8608 road (issue #5).
+
+Minimizes the *expected* internal-displacement index of the passenger on an ISO 8608
+class C road at 15 m/s, computed from the coupled half-car + passenger model linearized at
+its moving operating point and the road's PSD (front and rear tyres see the same road, the
+rear delayed by wheelbase / speed), with exact gradients (:class:`FrequencyDomain`).
+Constraints are 3-sigma bounds: suspension travel within +-70 mm, tyre loads above 20 % of
+the static loads, cushion compression within 0..20 mm.
+
+Time-domain cross-check: :func:`solve` re-simulates the initial and the optimized design
+with the exact nonlinear models over a 40 s realization of the same road (the first 3 s
+skipped as start-up transient) and reports that time average next to the expected value;
+this script prints both and their difference (the issue's target: within 5 %), and the
+same for the standard deviations of the constrained signals.
+
+Run: ``python examples/ocp_frequency_design.py [road_class] [speed]`` (about a minute).
+"""
+
+import sys
+
+import numpy as np
+
+from passenger_ocp.ocp import FrequencyDomain, IpoptOptions, expected_values, random_road_scenario, solve
+from passenger_ocp.ocp.suspension import suspension_problem
+
+
+def main(road_class="C", speed=15.0):
+    speed = float(speed)
+    road = random_road_scenario(road_class, speed=speed, duration=40.0, seed=2, settle=3.0)
+    problem = suspension_problem(with_seat=True, scenarios=[road], tyre_load_margin=0.2)
+    tr = FrequencyDomain(frequencies=200)
+    res = solve(problem, tr, IpoptOptions(max_iter=100))
+    print(res.summary())
+    o = res.objective
+    print(f"\nexpected index (frequency domain) vs time average of the exact nonlinear run "
+          f"(40 s, {road_class} road at {speed:g} m/s):")
+    for design in ("initial", "optimal"):
+        fd, td = o[f"{design}_optimizer"], o[f"{design}_verified"]
+        print(f"  {design:8s} expected {fd:.5g} J, time domain {td:.5g} J, "
+              f"difference {100 * (fd / td - 1):+.2f} %")
+    ev = expected_values(problem, res.parameters, tr)[road.name]
+    run = res.verification["optimal"][road.name].result
+    sel = np.asarray(run.t) >= road.window[0]
+    print("  optimal design, standard deviations (expected vs time domain):")
+    for sig in ("vehicle_susp_travel_f", "vehicle_susp_travel_r", "vehicle_tyre_load_f",
+                "vehicle_tyre_load_r", "passenger_cushion_q"):
+        sd_td = float(np.std(np.asarray(run[sig])[sel]))
+        print(f"    {sig:24s} {ev['sigma'][sig]:.5g} vs {sd_td:.5g} "
+              f"({100 * (ev['sigma'][sig] / sd_td - 1):+.2f} %)")
+
+
+if __name__ == "__main__":
+    main(*sys.argv[1:])
