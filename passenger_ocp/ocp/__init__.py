@@ -16,8 +16,10 @@ Problem, transcription and solver are separate objects (rockit/acados style)::
     t, q = result.signal("cushion_q")                 # verified (exact) re-simulation
 
 Ready-made problems: :func:`seat_problem` / :func:`design_seat` (:mod:`.seat`),
-:func:`~.suspension.suspension_problem` (:mod:`.suspension`), and the frequency-domain
-variant for ISO 8608 roads (:class:`FrequencyDomain`, :func:`random_road_scenario`).
+:func:`~.suspension.suspension_problem` (:mod:`.suspension`), the frequency-domain
+variant for ISO 8608 roads (:class:`FrequencyDomain`, :func:`random_road_scenario`), and
+speed-profile planning over a road (:class:`SpeedProblem`, :func:`plan_speed`,
+:mod:`.speed`, its own space-domain transcription and design decisions).
 
 Modules
 -------
@@ -86,6 +88,8 @@ from .scenarios import (DEFAULT_SEAT_SCENARIO, base_velocity_scenario, hump_scen
                         random_heave_scenario, road_scenario)
 from .seat import SEAT_OPTIONAL, SEAT_VARIABLES, design_seat, seat_problem
 from .solve import ConstraintReport, DesignResult, ScenarioVerification, evaluate_design, solve
+from .speed import (ProfileVerification, SpaceCollocation, SpeedProblem, SpeedProfileResult,
+                    constant_speed_drive, default_speed_road, plan_speed, simulate_profile)
 from .suspension import SUSPENSION_VARIABLES, default_road_scenario, suspension_problem
 from .transcription import Collocation, MultipleShooting, TranscribedProblem
 
@@ -127,4 +131,12 @@ __all__ = [
     "DesignResult",
     "ScenarioVerification",
     "ConstraintReport",
+    "SpeedProblem",
+    "SpaceCollocation",
+    "SpeedProfileResult",
+    "ProfileVerification",
+    "plan_speed",
+    "simulate_profile",
+    "constant_speed_drive",
+    "default_speed_road",
 ]

@@ -57,7 +57,8 @@ import numpy as np
 from ..errors import PassengerOCPError, ParameterError, SolverError
 
 __all__ = ["design_seat_main", "design_suspension_main", "build_seat_problem_from_config",
-           "load_config"]
+           "load_config", "plan_speed_main", "load_speed_config",
+           "build_speed_problem_from_config"]
 
 _SECTIONS = {"design", "scenario", "objective", "solver", "output"}
 _DESIGN_KEYS = {"variables", "include", "travel_limit", "keep_contact", "form",
@@ -429,3 +430,299 @@ def design_suspension_main(argv=None):
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(design_seat_main())
+
+
+# ==========================================================================================
+# plan-speed
+# ==========================================================================================
+_SPEED_SECTIONS = {"road", "profile", "objective", "solver", "output"}
+_ROAD_KEYS = {"length", "obstacle", "file", "scale"}
+_OBSTACLE_KEYS = {"kind", "start", "height", "length"}
+_PROFILE_KEYS = {"entry_speed", "exit_speed", "speed_bounds", "accel_bounds", "jerk_limit",
+                 "time_weight"}
+_SPEED_SOLVER_KEYS = {"element_length", "coarse_length", "fine_after", "fine_before", "degree",
+                      "max_iter", "tol", "print_level", "linear_solver", "max_wall_time"}
+
+
+def load_speed_config(path):
+    """Read and check a TOML speed-planning file (layout: :func:`plan_speed_main`)."""
+    with open(path, "rb") as fh:
+        cfg = tomllib.load(fh)
+    _check_keys(cfg, _SPEED_SECTIONS, "top level")
+    road = cfg.get("road", {})
+    _check_keys(road, _ROAD_KEYS, "road")
+    obs = road.get("obstacle", [])
+    if isinstance(obs, dict):
+        obs = [obs]
+    for i, o in enumerate(obs):
+        _check_keys(o, _OBSTACLE_KEYS, f"road.obstacle {i}")
+    if obs:
+        road["obstacle"] = obs
+    _check_keys(cfg.get("profile", {}), _PROFILE_KEYS, "profile")
+    _check_keys(cfg.get("objective", {}), _OBJ_KEYS, "objective")
+    _check_keys(cfg.get("solver", {}), _SPEED_SOLVER_KEYS, "solver")
+    return cfg
+
+
+def build_speed_problem_from_config(cfg, base_dir="."):
+    """The :class:`~passenger_ocp.ocp.speed.SpeedProblem` of a (checked) config dict."""
+    import vehicle
+
+    from .speed import SpeedProblem
+
+    road_cfg = cfg.get("road", {})
+    parts = []
+    for o in road_cfg.get("obstacle", []):
+        kind = o.get("kind", "circular")
+        cls = {"circular": vehicle.CircularHump, "cosine": vehicle.CosineBump}.get(kind)
+        if cls is None:
+            raise ParameterError(f"obstacle kind must be 'circular' or 'cosine', got {kind!r}")
+        if "start" not in o:
+            raise ParameterError(f"obstacle {o!r} needs a 'start' (m)")
+        parts.append(cls(start=float(o["start"]), length=float(o.get("length", 3.7)),
+                         height=float(o.get("height", 0.06))))
+    if "file" in road_cfg:
+        path = Path(road_cfg["file"])
+        if not path.is_absolute():
+            path = Path(base_dir) / path
+        parts.append(vehicle.from_csv(path, scale=float(road_cfg.get("scale", 1.0))))
+    road = None
+    for p in parts:
+        road = p if road is None else road + p
+    if road is None and "obstacle" in road_cfg:
+        road = vehicle.FlatRoad()
+    kw = {}
+    if "length" in road_cfg:
+        kw["length"] = float(road_cfg["length"])
+    prof = cfg.get("profile", {})
+    for k in ("entry_speed", "exit_speed", "jerk_limit", "time_weight"):
+        if k in prof:
+            kw[k] = float(prof[k])
+    for k in ("speed_bounds", "accel_bounds"):
+        if k in prof:
+            kw[k] = tuple(float(v) for v in prof[k])
+    return SpeedProblem(road=road, objective=_objective(cfg.get("objective")), **kw)
+
+
+def _speed_transcription(solver):
+    from .speed import SpaceCollocation
+
+    kw = {}
+    for k in ("element_length", "coarse_length", "fine_after", "fine_before"):
+        if k in solver:
+            kw[k] = float(solver[k])
+    if "degree" in solver:
+        kw["degree"] = int(solver["degree"])
+    return SpaceCollocation(**kw)
+
+
+def _parse_humps(text):
+    """``"25:0.06,55:0.06"`` (start m : height m[:length m]) -> obstacle tables."""
+    out = []
+    for item in text.split(","):
+        item = item.strip()
+        if not item:
+            continue
+        f = item.split(":")
+        if len(f) not in (2, 3):
+            raise ParameterError(f"--humps items are start:height[:length] (m), got {item!r}")
+        try:
+            vals = [float(v) for v in f]
+        except ValueError:
+            raise ParameterError(f"--humps items are numbers start:height[:length], got "
+                                 f"{item!r}") from None
+        o = {"kind": "circular", "start": vals[0], "height": vals[1]}
+        if len(vals) == 3:
+            o["length"] = vals[2]
+        out.append(o)
+    return out
+
+
+def plan_speed_main(argv=None):
+    """``passenger-ocp plan-speed``: the comfort-optimal speed profile over a road with
+    obstacles (space-domain OCP, :mod:`passenger_ocp.ocp.speed`); returns the exit code.
+
+    0 = optimized and every bound verified in the exact re-simulation, 1 = optimized but
+    a bound is violated in the re-simulation, 2 = IPOPT failed (summary.json has the
+    status), 3 = bad input.
+
+    TOML layout (every key optional; unknown keys are errors)::
+
+        [road]
+        length = 120.0                     # m
+        [[road.obstacle]]                  # repeat; none given = the default three humps
+        kind = "circular"                  # or "cosine"
+        start = 25.0                       # m
+        height = 0.06                      # m
+        length = 3.7                       # m
+        # file = "road.csv"                # optional sampled profile (distance, elevation)
+
+        [profile]
+        entry_speed = 12.0                 # m/s
+        exit_speed = 12.0
+        speed_bounds = [4.0, 15.0]         # m/s
+        accel_bounds = [-1.5, 1.0]         # m/s^2
+        jerk_limit = 2.0                   # m/s^3
+        time_weight = 0.005                # J/s
+
+        [objective]                        # as for design-seat
+
+        [solver]
+        element_length = 1.0               # m, near obstacles
+        coarse_length = 2.5                # m, elsewhere
+        degree = 3
+        max_iter = 300
+        print_level = 5
+
+    Writes ``summary.json``, ``profile.png`` (speed, acceleration and road vs distance),
+    ``histories.png`` (verified time histories, optimized vs constant speed) and
+    ``breakdown.png`` (the index per joint and direction) into ``--output``.
+    """
+    ap = argparse.ArgumentParser(
+        prog="passenger-ocp plan-speed",
+        description="Plan the speed profile over a road with obstacles that minimizes the "
+                    "passenger's internal-displacement index plus a weighted travel time "
+                    "(issue #5).")
+    ap.add_argument("--config", help="TOML scenario file (see passenger_ocp.ocp.cli)")
+    ap.add_argument("--length", type=float, help="road length (m)")
+    ap.add_argument("--humps", help="circular humps start:height[:length] in m, comma-separated "
+                                    "(e.g. 25:0.06,55:0.06)")
+    ap.add_argument("--entry-speed", type=float, help="m/s")
+    ap.add_argument("--exit-speed", type=float, help="m/s")
+    ap.add_argument("--speed-bounds", type=float, nargs=2, metavar=("MIN", "MAX"), help="m/s")
+    ap.add_argument("--accel-bounds", type=float, nargs=2, metavar=("MIN", "MAX"),
+                    help="m/s^2")
+    ap.add_argument("--jerk-limit", type=float, help="m/s^3")
+    ap.add_argument("--time-weight", type=float, help="J/s")
+    ap.add_argument("--element-length", type=float, help="m (near obstacles)")
+    ap.add_argument("--coarse-length", type=float, help="m (elsewhere)")
+    ap.add_argument("--degree", type=int)
+    ap.add_argument("--max-iter", type=int)
+    ap.add_argument("--tol", type=float)
+    ap.add_argument("--output", default="speed_output", help="output directory")
+    ap.add_argument("--no-plots", action="store_true")
+    ap.add_argument("--quiet", action="store_true", help="no IPOPT progress")
+    args = ap.parse_args(argv)
+    try:
+        cfg = load_speed_config(args.config) if args.config else {}
+        road = cfg.setdefault("road", {})
+        prof = cfg.setdefault("profile", {})
+        solver = cfg.setdefault("solver", {})
+        if args.length is not None:
+            road["length"] = args.length
+        if args.humps:
+            road["obstacle"] = _parse_humps(args.humps)
+        for k in ("entry_speed", "exit_speed", "jerk_limit", "time_weight"):
+            v = getattr(args, k)
+            if v is not None:
+                prof[k] = v
+        for k in ("speed_bounds", "accel_bounds"):
+            v = getattr(args, k)
+            if v is not None:
+                prof[k] = list(v)
+        for k in ("element_length", "coarse_length", "degree", "max_iter", "tol"):
+            v = getattr(args, k)
+            if v is not None:
+                solver[k] = v
+        solver.setdefault("print_level", 0 if args.quiet else 5)
+        solver.setdefault("max_iter", 300)
+        base = Path(args.config).parent if args.config else Path(".")
+        problem = build_speed_problem_from_config(cfg, base)
+        tr = _speed_transcription(solver)
+        opts = _options(solver)
+    except (PassengerOCPError, OSError, tomllib.TOMLDecodeError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 3
+    from .speed import plan_speed
+
+    out = Path(args.output)
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"speed planning: {problem!r}; {tr!r}", flush=True)
+    try:
+        res = plan_speed(problem, tr, opts)
+    except SolverError as err:
+        fail = {"success": False, "status": err.status, "message": str(err),
+                "iterations": err.stats.get("iterations")}
+        (out / "summary.json").write_text(json.dumps(fail, indent=2, default=_json_default))
+        print(f"FAILED: {err}", file=sys.stderr)
+        return 2
+    print(res.summary(), flush=True)
+    (out / "summary.json").write_text(json.dumps(res.to_dict(), indent=2,
+                                                 default=_json_default))
+    if not args.no_plots:
+        _speed_plots(res, out)
+    print(f"wrote {out / 'summary.json'}" + ("" if args.no_plots else f" and plots in {out}"),
+          flush=True)
+    return 0 if res.success else 1
+
+
+def _speed_plots(res, out):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pb = res.problem
+    p = res.profile
+    cs = res.constant_speed
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    axes[0].plot(p["s"], p["v"], label="optimized")
+    if cs is not None:
+        axes[0].axhline(pb.length / cs.travel_time, color="k", ls="--", lw=0.8,
+                        label=f"constant speed, same travel time ({cs.travel_time:.2f} s)")
+    for b in pb.speed_bounds:
+        axes[0].axhline(b, color="r", lw=0.5)
+    axes[0].set_ylabel("speed (m/s)")
+    axes[0].legend(fontsize=7)
+    axes[1].plot(p["s"], p["a"])
+    for b in pb.accel_bounds:
+        axes[1].axhline(b, color="r", lw=0.5)
+    axes[1].set_ylabel("accel (m/s^2)")
+    ss = np.linspace(0.0, pb.length, 2000)
+    axes[2].plot(ss, 100 * np.asarray(pb.road.elevation(ss)), color="0.3")
+    axes[2].set_ylabel("road (cm)")
+    axes[2].set_xlabel("distance s (m)")
+    fig.suptitle(f"travel time {res.travel_time['verified']:.3f} s, verified index "
+                 f"{res.index['verified']:.4g} J", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out / "profile.png", dpi=110)
+    plt.close(fig)
+
+    signals = ["vehicle_speed", "vehicle_pitch", "passenger_thorax_theta",
+               "passenger_L5S1_shear", "passenger_L4L5_axial"]
+    fig, axes = plt.subplots(len(signals), 1, figsize=(8, 1.8 * len(signals)), sharex=True)
+    for ax, sname in zip(axes, signals):
+        for design, style in (("constant", "--"), ("optimal", "-")):
+            if design == "constant" and cs is None:
+                continue
+            t, y = res.signal(sname, design=design)
+            ax.plot(t, y, style, lw=0.9, label=design)
+        ax.set_ylabel(sname.split("_", 1)[1], fontsize=8)
+    axes[0].legend(fontsize=7)
+    axes[-1].set_xlabel("t (s)")
+    fig.suptitle("verified (exact re-simulation)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out / "histories.png", dpi=110)
+    plt.close(fig)
+
+    b1 = res.verification["optimal"].breakdown
+    b0 = cs.breakdown if cs is not None else res.verification["initial"].breakdown
+    lab0 = "constant speed" if cs is not None else "initial"
+    terms = list(b1)
+    joints = list(dict.fromkeys(k.rsplit("_", 1)[0] for k in terms))
+    dirs = list(dict.fromkeys(k.rsplit("_", 1)[1] for k in terms))
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    x = np.arange(len(joints))
+    wdt = 0.8 / (2 * len(dirs))
+    for i, dname in enumerate(dirs):
+        for j, (b, lab, hatch) in enumerate(((b0, lab0, "//"), (b1, "optimized", ""))):
+            vals = [b.get(f"{jn}_{dname}", 0.0) for jn in joints]
+            ax.bar(x + (2 * i + j - len(dirs)) * wdt + wdt / 2, vals, wdt, hatch=hatch,
+                   label=f"{dname} ({lab})", color=f"C{i}", alpha=1.0 if j else 0.5)
+    ax.set_xticks(x, joints)
+    ax.set_ylabel("index term (J)")
+    ax.legend(fontsize=7, ncol=len(dirs))
+    ax.set_title("comfort index per joint and direction (verified)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out / "breakdown.png", dpi=110)
+    plt.close(fig)
