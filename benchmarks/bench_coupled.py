@@ -7,8 +7,8 @@ Usage::
                                        [--rtol R] [--atol A]
 
 Prints, measured in the same run: the wall (and CPU) time of ``CoupledModel.simulate``
-(CVODES) by default (CasADi SX virtual machine, sparse QR Newton solver) and with
-``compiled=True`` (compiled C dynamics and Jacobian, dense LU), its ratio to real time
+(CVODES) by default (CasADi SX virtual machine, dense LU Newton solver) and with
+``compiled=True`` (compiled C dynamics and Jacobian), its ratio to real time
 (target at least 200x), the CVODES counters and where the integrator's time goes; the
 wall time of ``scipy.integrate.solve_ivp`` (BDF) calling the same coupled CasADi function
 and its sparse CasADi Jacobian, and the ratio against it, with the difference of the end

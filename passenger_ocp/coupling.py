@@ -88,8 +88,10 @@ Known limitations (measured, passenger-model properties)
   ``PassengerModel.simulate`` alone: the passive lumbar column's flexion instability,
   ``docs/model.md``); the 60 s benchmark road (length 1250 m) stays upright (thorax
   within 3 cm). Results after a fold are not physiological.
-* Speed: 8-9x real time (two-way, smooth) on the 60 s ISO C benchmark (solve_ivp BDF: ~1.2x),
-  ~1e5 CVODES steps; the exact elements are ~3x slower. Far below a 200x target.
+* Speed (benchmarks/bench_coupled.py, 60 s ISO C at 20 m/s, two-way, smooth, rtol 1e-6):
+  ~1e5 CVODES steps, set by the road input (the half-car alone needs 1.2e5 on the same
+  road); 17x real time by CPU time by default, 34x with ``compiled=True`` (solve_ivp BDF:
+  1.6x); the exact elements are slower. Far below a 200x target (docs/model.md, cost).
 """
 
 from __future__ import annotations
@@ -560,8 +562,8 @@ class CoupledModel:
             CVODES step limit.
         compiled : bool
             Evaluate the coupled dynamics and their Jacobian as C code compiled with the
-            system C compiler (:mod:`passenger_ocp.compiled`), with a dense LU Newton
-            solver, instead of CasADi's virtual machine with the sparse QR. Same model and
+            system C compiler (:mod:`passenger_ocp.compiled`) instead of CasADi's
+            virtual machine (both use a dense LU Newton solver). Same model and
             tolerances; the results agree with ``compiled=False`` to the integration
             tolerance (tested). The first use on a machine (per road, coupling and form)
             compiles for about 15-20 s and caches the library on disk
@@ -622,8 +624,11 @@ class CoupledModel:
             xinit = np.asarray(x0, dtype=float).ravel()
             if xinit.shape != (self.nx,) or not np.all(np.isfinite(xinit)):
                 raise InputShapeError(f"x0 must be a finite vector of length {self.nx}")
+        # dense LU Newton solver: for the 93 coupled states (the seat force couples every
+        # passenger state into the vehicle) CasADi's default sparse QR fills in and was
+        # measured 2x slower in total (benchmarks/bench_coupled.py)
         opts = {"reltol": float(rtol), "abstol": float(atol),
-                "max_num_steps": int(max_num_steps), "expand": True}
+                "max_num_steps": int(max_num_steps), "expand": True, **_COMPILED_CVODES}
         if max_step is None:
             max_step = float(np.min(np.diff(tg)))
         if isinstance(max_step, bool) or not isinstance(max_step, (int, float)) \
@@ -641,7 +646,6 @@ class CoupledModel:
                           ca.MX.sym("p", pv.size))
             f = F
             del opts["expand"]
-            opts.update(_COMPILED_CVODES)
         dae = {"x": xs, "u": us, "p": ps, "ode": f(xs, us, ps)}
         integ = ca.integrator("coupled_sim", "cvodes", dae, float(tg[0]), tg[1:], opts)
         tic = time.perf_counter()

@@ -819,7 +819,7 @@ class PassengerModel:
             CasADi's virtual machine, with a dense LU Newton solver. Same model and
             tolerances; results agree with ``compiled=False`` to the integration
             tolerance (tested). The first use on a machine compiles (about 10 s per
-            form, exact or smooth) and caches the library on disk
+            form, exact or smooth, and body geometry) and caches the library on disk
             (``$PASSENGER_OCP_CACHE``, default ``~/.cache/passenger_ocp``); without a C
             compiler it warns and falls back to ``compiled=False``.
 
