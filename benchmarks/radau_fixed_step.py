@@ -68,9 +68,9 @@ class SparseLU:
     """Sparse LU factorization without pivoting of an SX matrix, as SX expressions.
 
     The elimination order is a minimum-degree order of the symmetrized pattern. No
-    pivoting: meant for Newton matrices ``c I - J`` whose diagonal dominates for the step
-    sizes used (checked numerically in the tests).
-    """
+    pivoting: meant for Newton matrices ``c I - J`` of a passive mechanical system
+    (checked against ``numpy.linalg.solve`` at the passenger's equilibrium during
+    development: 1e-17; not a general-purpose solver)."""
 
     def __init__(self, M):
         n = M.shape[0]
