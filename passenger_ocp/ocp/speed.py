@@ -106,8 +106,9 @@ Design decisions (and why)
   time, where the denominators are equal.
 * **Speed back-off.** Node bounds on the speed (see Transcription) can be exceeded
   between nodes; the re-simulation measures it and :func:`plan_speed` tightens the node
-  bound by the excess and restarts IPOPT (on the flat-road minimum-time test, 3 m
-  elements: one round).
+  bound by the excess and restarts IPOPT warm (the previous optimum and multipliers,
+  barrier parameter 1e-6). On the flat-road minimum-time test (3 m elements): one round
+  of 2 iterations (a cold restart took 21, more than the 17 of the solve; measured).
 
 Measured (default problem, 2 shared cores at load 6-9): 84 elements, 31 762 variables;
 IPOPT 15 iterations, 55 s (71 s with build and verification); travel time 9.8020 s
@@ -1041,7 +1042,8 @@ def plan_speed(problem=None, transcription=None, options=None, *, callback=None,
     backoff_rounds : int, keyword-only
         The speed bounds hold at the element nodes; when the re-simulated speed exceeds a
         bound between nodes, the node bound is moved inside by the excess (plus 1e-4 of
-        the bounds' span) and IPOPT restarts from the optimum, at most this many times
+        the bounds' span) and IPOPT restarts warm from the optimum (its multipliers,
+        barrier parameter 1e-6), at most this many times
         (default 2). The shifts are ``stats['speed_backoff']``, the rounds
         ``stats['rounds']``; ``iterations`` and ``timings['solve']`` include them.
 
@@ -1093,16 +1095,21 @@ def plan_speed(problem=None, transcription=None, options=None, *, callback=None,
         ver["initial"] = simulate_profile(problem, *nlp.guess_profile, dt=verify_dt,
                                           label="initial guess")
         t_verify += time.perf_counter() - tic
+    warm = None                              # (solver, lam_x, lam_g) for back-off rounds
     while True:
         tic = time.perf_counter()
         try:
-            sol = solver(x0=x0, lbx=lbw, ubx=ubw, lbg=zero, ubg=zero)
+            if warm is None:
+                sol = solver(x0=x0, lbx=lbw, ubx=ubw, lbg=zero, ubg=zero)
+            else:
+                sol = warm[0](x0=x0, lbx=lbw, ubx=ubw, lbg=zero, ubg=zero, lam_x0=warm[1],
+                              lam_g0=warm[2])
         except RuntimeError as err:
             stats = solver.stats()
             raise SolverError(f"IPOPT failed: {err}",
                               status=stats.get("return_status", str(err)), stats=stats) from err
         t_solve += time.perf_counter() - tic
-        stats = solver.stats()
+        stats = (solver if warm is None else warm[0]).stats()
         status = stats.get("return_status", "unknown")
         it = int(stats.get("iter_count", -1))
         iters += it
@@ -1141,6 +1148,18 @@ def plan_speed(problem=None, transcription=None, options=None, *, callback=None,
         lbw[nlp.v_rows] = (vlo + shift[0] - nlp.x_ref[nlp.i_v]) / nlp.S[nlp.i_v]
         ubw[nlp.v_rows] = (vhi - shift[1] - nlp.x_ref[nlp.i_v]) / nlp.S[nlp.i_v]
         x0 = np.clip(w, lbw, ubw)
+        # restart close to the previous optimum: its multipliers, a small barrier parameter
+        # (a cold restart took 21-23 iterations on the flat-road test, more than the solve)
+        if warm is None:
+            tic = time.perf_counter()
+            wopts = dict(opts)
+            wopts.update({"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
+                          "ipopt.warm_start_bound_push": 1e-9,
+                          "ipopt.warm_start_slack_bound_push": 1e-9,
+                          "ipopt.warm_start_mult_bound_push": 1e-9})
+            warm = [ca.nlpsol("speed_profile_warm", "ipopt", nlp.nlp, wopts)]
+            t_setup += time.perf_counter() - tic
+        warm[1:] = [np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel()]
     Jopt, Iopt, Topt, _ = (float(v) for v in nlp.eval_fn(w))
     J0, I0, T0, _ = (float(v) for v in nlp.eval_fn(nlp.w0))
     nan = float("nan")
