@@ -115,8 +115,10 @@ IPOPT 15 iterations, 55 s (71 s with build and verification); travel time 9.8020
 (optimizer and verified); index 0.04649 J (optimizer) / 0.04667 J (verified) against
 0.09517 J for the constant-speed drive of the same travel time (12.24 m/s) and 0.09397 J
 at the entry speed. The optimum speeds up slightly (12.0 -> 12.4 m/s) and modulates the
-acceleration by about +-0.4 m/s^2 around each hump at roughly the car's pitch frequency,
-countering the hump's pitch excitation with ``m_s a h_cg`` and the seat's fore-aft motion.
+acceleration by about +-0.4 m/s^2 at roughly 1.3 Hz around the humps, at the jerk limit:
+the car's pitch is almost unchanged, the seat's fore-aft acceleration counters the
+trunk's pitch ringing after each hump (upper-lumbar shear and T-L1 rotary terms drop
+2.5-3x). On a flat road the same weight leaves the speed nearly constant (|a| < 0.03).
 
 Measured numbers are in ``docs/ocp_speed.md``.
 """
@@ -959,10 +961,11 @@ class SpeedProfileResult:
                  f"{o['optimal_verified']:.6g}"]
         cs = self.constant_speed
         if cs is not None:
+            rel = (f" ({100 * (1 - ix['verified'] / cs.index):+.1f} % lower with the profile)"
+                   if cs.index > 1e-12 else "")
             lines.append(f"constant speed {self.problem.length / cs.travel_time:.4g} m/s, same "
-                         f"travel time {cs.travel_time:.4f} s: verified index {cs.index:.6g} "
-                         f"({100 * (1 - ix['verified'] / cs.index):+.1f} % lower with the "
-                         "profile)")
+                         f"travel time {cs.travel_time:.4f} s: verified index {cs.index:.6g}"
+                         + rel)
         p = self.profile
         lines.append(f"speed {np.min(p['v']):.3f} .. {np.max(p['v']):.3f} m/s, accel "
                      f"{np.min(p['a']):.3f} .. {np.max(p['a']):.3f} m/s^2, |jerk| <= "
