@@ -781,11 +781,36 @@ class PassengerModel:
     max_rotation_deg = 20.0
 
     def posture_deviation(self, result, reference=None):
-        """Largest rotation of any body segment from ``reference`` (default the result's
-        first state) over a simulation result, in degrees."""
-        ref = result.x[0] if reference is None else np.asarray(reference, dtype=float)
-        th = [_IDX[f"{b}_theta"] for b in BODIES]
-        return float(np.degrees(np.max(np.abs(result.x[:, th] - ref[th]))))
+        """Largest rotation of any body segment from ``reference`` over a simulation result.
+
+        Parameters
+        ----------
+        result : SimulationResult
+            A passenger result, or a coupled vehicle + passenger result (whose passenger
+            states are named ``passenger_<state>``).
+        reference : array_like, shape (83,), optional
+            Passenger state to measure from (default the result's first passenger state).
+
+        Returns
+        -------
+        float
+            Largest ``|theta - theta_ref|`` over the bodies and samples, in degrees.
+        """
+        names = tuple(getattr(result, "state_names", state_names))
+        prefix = "" if "pelvis_theta" in names else "passenger_"
+        try:
+            cols = [names.index(f"{prefix}{b}_theta") for b in BODIES]
+        except ValueError:
+            raise SignalError(f"the result has no passenger body rotations "
+                              f"({', '.join(f'{b}_theta' for b in BODIES)}); its states are "
+                              f"{', '.join(names[:8])}, ...") from None
+        x = np.asarray(result.x, dtype=float)
+        th = x[:, cols]
+        if reference is None:
+            ref = th[0]
+        else:
+            ref = np.asarray(reference, dtype=float)[[_IDX[f"{b}_theta"] for b in BODIES]]
+        return float(np.degrees(np.max(np.abs(th - ref))))
 
     def simulate(self, t, u, x0=None, *, p=None, rtol=1e-8, atol=1e-10, smooth=False,
                  hold="spline", compiled=False):

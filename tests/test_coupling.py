@@ -246,3 +246,14 @@ def test_equilibrium_on_road_at_start_distance(coupling, passenger):
     w = W_CAR + (W_PASSENGER if coupling == "two-way" else 0.0)
     assert o["vehicle_tyre_load_f"] + o["vehicle_tyre_load_r"] == pytest.approx(w, rel=1e-7)
     assert eq.x[cm.state_index("vehicle_distance")] == 30.0
+
+
+def test_posture_deviation_reads_the_passenger_states_of_a_coupled_result(hump_runs, passenger):
+    # the coupled result's passenger states follow the 10 vehicle states: the rotation must
+    # be read from the named passenger_<body>_theta columns, not by passenger-only indices
+    res = hump_runs[1]
+    expected = max(np.degrees(np.max(np.abs(res[f"passenger_{b}_theta"]
+                                            - res[f"passenger_{b}_theta"][0])))
+                   for b in ("pelvis", "L5", "L4", "L3", "L2", "L1", "thorax", "head"))
+    assert expected > 0.0
+    assert passenger.posture_deviation(res) == pytest.approx(expected, rel=1e-12)
