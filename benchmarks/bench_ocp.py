@@ -7,11 +7,16 @@ simulate-in-the-loop objective of the *same* design problem: every evaluation is
 re-simulation the OCP's verification uses (:func:`passenger_ocp.ocp.evaluate_design`), path
 constraints enter as a quadratic penalty on the verified violation (relative to the bound),
 bounds as L-BFGS-B bounds, on the same scaled variables (log for positive bounds). The
-ratio is scipy's wall time over the OCP's total wall time (build + setup + solve + verify).
+ratio is scipy's wall time over the OCP's total wall time (build + setup + solve + verify);
+the same ratio of CPU times (``time.process_time``, all threads of the process) is printed
+next to it, because on a shared machine the wall times depend on the other load (the
+``uptime`` load averages are printed at the start and the end). A summary table at the end
+lists every problem.
 
 Usage::
 
-    python benchmarks/bench_ocp.py            # SDOF, seat, suspension
+    python benchmarks/bench_ocp.py            # SDOF, seat, seat (linear), suspension
+    python benchmarks/bench_ocp.py --only combined   # seat + suspension, 3 weighted scenarios
     python benchmarks/bench_ocp.py --quick    # shorter horizons
     python benchmarks/bench_ocp.py --only seat --shooting
 
@@ -21,6 +26,8 @@ Numbers depend on the machine and its load; run on an idle machine.
 from __future__ import annotations
 
 import argparse
+import datetime
+import os
 import time
 
 import casadi as ca
@@ -88,30 +95,48 @@ def scipy_baseline(problem, *, penalty=1e3, maxiter=200, eps=1e-4):
         ref.setdefault("J0", J)
         return J / ref["J0"] + penalty * violation(per)
 
-    tic = time.perf_counter()
+    tic, cpu = time.perf_counter(), time.process_time()
     res = minimize(obj, s0, method="L-BFGS-B", bounds=bnds,
                    options={"maxiter": maxiter, "eps": eps})
     wall = time.perf_counter() - tic
+    cpu = time.process_time() - cpu
     J, per = evaluate_design(problem, values(res.x))
-    return {"wall": wall, "iterations": int(res.nit), "evaluations": count[0], "J": J,
+    return {"wall": wall, "cpu": cpu, "iterations": int(res.nit), "evaluations": count[0],
+            "J": J,
             "violation": violation(per), "parameters": values(res.x), "message": str(res.message)}
 
 
 def ocp(problem, transcription, options):
+    cpu = time.process_time()
     r = solve(problem, transcription, options)
-    return {"wall": r.timings["total"], "solve": r.timings["solve"], "build": r.timings["build"],
+    cpu = time.process_time() - cpu
+    return {"wall": r.timings["total"], "cpu": cpu, "solve": r.timings["solve"],
+            "build": r.timings["build"],
             "setup": r.timings["solver_setup"], "verify": r.timings["verify"],
             "iterations": r.iterations, "J": r.objective["optimal_verified"],
             "J0": r.objective["initial_verified"], "J_opt_nlp": r.objective["optimal_optimizer"],
             "success": r.success, "parameters": r.parameters,
             "margins": {c.name + "/" + c.scenario: c.margin for c in r.constraints},
-            "backoff": r.backoff, "status": r.status}
+            "backoff": r.backoff, "status": r.status,
+            "rounds": [x["iterations"] for x in r.stats["rounds"]],
+            "per_scenario": r.per_scenario if len(r.per_scenario) > 1 else None}
 
 
-def report(name, o, s=None):
-    print(f"\n=== {name} ===")
-    print(f"OCP   {o['label']}: status {o['status']}, {o['iterations']} iterations, "
-          f"total {o['wall']:.2f} s (build {o['build']:.2f}, setup {o['setup']:.2f}, "
+ROWS = []
+
+
+def _load():
+    try:
+        return "load average %.2f, %.2f, %.2f" % os.getloadavg()
+    except OSError:
+        return "load average unavailable"
+
+
+def report(name, o, s=None, *, short=None):
+    print(f"\n=== {name} === ({_load()})")
+    print(f"OCP   {o['label']}: status {o['status']}, {o['iterations']} iterations "
+          f"(per back-off round {o['rounds']}), total {o['wall']:.2f} s wall, "
+          f"{o['cpu']:.2f} s CPU (build {o['build']:.2f}, setup {o['setup']:.2f}, "
           f"IPOPT {o['solve']:.2f}, verify {o['verify']:.2f})")
     print(f"      objective verified {o['J0']:.6g} -> {o['J']:.6g} "
           f"({100 * (1 - o['J'] / o['J0']):.1f} % lower; NLP value {o['J_opt_nlp']:.6g}), "
@@ -122,19 +147,45 @@ def report(name, o, s=None):
             f"{k}: {v:.3g}" for k, v in o["margins"].items()))
     if o["backoff"]:
         print(f"      back-off {o['backoff']}")
+    if o["per_scenario"]:
+        for n, v in o["per_scenario"].items():
+            print(f"      scenario {n}: verified {v['initial_verified']:.6g} -> "
+                  f"{v['optimal_verified']:.6g}")
+    row = {"problem": short or name, "ocp_wall": o["wall"], "ocp_cpu": o["cpu"],
+           "iters": o["iterations"], "J_ocp": o["J"]}
     if s is not None:
         print(f"scipy L-BFGS-B (FD, simulate-in-the-loop): {s['iterations']} iterations, "
               f"{s['evaluations']} simulations, {s['wall']:.2f} s, objective {s['J']:.6g}, "
               f"constraint violation^2 {s['violation']:.3g} ({s['message']})")
         print("      parameters " + ", ".join(f"{k}={v:.5g}" for k, v in s["parameters"].items()))
-        print(f"ratio scipy / OCP wall time: {s['wall'] / o['wall']:.1f}x; "
-              f"objective OCP / scipy: {o['J'] / s['J']:.4f}")
+        print(f"      CPU {s['cpu']:.2f} s")
+        print(f"ratio scipy / OCP wall time: {s['wall'] / o['wall']:.1f}x, CPU time: "
+              f"{s['cpu'] / o['cpu']:.1f}x; objective OCP / scipy: {o['J'] / s['J']:.4f}")
+        row.update(scipy_wall=s["wall"], scipy_cpu=s["cpu"], scipy_iters=s["iterations"],
+                   sims=s["evaluations"], J_scipy=s["J"], viol=s["violation"])
+    ROWS.append(row)
+
+
+def summary_table():
+    print(f"\n=== summary ({_load()}) ===")
+    print(f"{'problem':18s} {'OCP it':>6s} {'OCP wall':>9s} {'OCP CPU':>8s} {'scipy it':>8s} "
+          f"{'sims':>5s} {'scipy wall':>10s} {'scipy CPU':>9s} {'wall x':>6s} {'CPU x':>6s} "
+          f"{'J OCP/scipy':>11s}")
+    for r in ROWS:
+        if "scipy_wall" in r:
+            print(f"{r['problem']:18s} {r['iters']:6d} {r['ocp_wall']:8.1f}s {r['ocp_cpu']:7.1f}s "
+                  f"{r['scipy_iters']:8d} {r['sims']:5d} {r['scipy_wall']:9.1f}s "
+                  f"{r['scipy_cpu']:8.1f}s {r['scipy_wall'] / r['ocp_wall']:6.1f} "
+                  f"{r['scipy_cpu'] / r['ocp_cpu']:6.1f} {r['J_ocp'] / r['J_scipy']:11.4f}")
+        else:
+            print(f"{r['problem']:18s} {r['iters']:6d} {r['ocp_wall']:8.1f}s {r['ocp_cpu']:7.1f}s "
+                  f"{'(no baseline)':>8s}")
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="shorter horizons")
-    ap.add_argument("--only", choices=("sdof", "seat", "seat_linear", "suspension"),
+    ap.add_argument("--only", choices=("sdof", "seat", "seat_linear", "suspension", "combined"),
                     action="append")
     ap.add_argument("--shooting", action="store_true",
                     help="also multiple shooting on the passenger problems (slow)")
@@ -142,6 +193,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     only = set(args.only or ("sdof", "seat", "seat_linear", "suspension"))
     opts = IpoptOptions(max_iter=200)
+    print(f"bench_ocp.py, {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, "
+          f"{os.cpu_count()} CPUs, {_load()}", flush=True)
 
     if "sdof" in only:
         pb = sdof_problem()
@@ -150,7 +203,8 @@ def main(argv=None):
             o["label"] = repr(tr)
             report("SDOF seat mass: damping + stiffness (known answer)", o,
                    None if args.no_scipy or isinstance(tr, MultipleShooting)
-                   else scipy_baseline(pb))
+                   else scipy_baseline(pb),
+                   short="sdof " + ("shooting" if isinstance(tr, MultipleShooting) else "colloc"))
 
     dur = 1.5 if args.quick else 2.5
     if "seat" in only or "seat_linear" in only:
@@ -162,18 +216,26 @@ def main(argv=None):
             o = ocp(pb, Collocation(intervals=N), opts)
             o["label"] = f"Collocation(intervals={N}, degree=3), nonlinear passenger"
             base = None if args.no_scipy else scipy_baseline(pb)
-            report("seat design: 6 variables, 3 cm bump at 10 m/s via the half-car", o, base)
+            report("seat design: 6 variables, 3 cm bump at 10 m/s via the half-car", o, base,
+                   short="seat")
+            # a cheaper grid: Radau degree 2 (the KKT factorization, which dominates IPOPT's
+            # time, costs ~ intervals * (degree + 1)^3 state blocks of 83), judged by the
+            # verified index against the same baseline
+            N2 = 24 if args.quick else 40
+            o = ocp(pb, Collocation(intervals=N2, degree=2), opts)
+            o["label"] = f"Collocation(intervals={N2}, degree=2), nonlinear passenger"
+            report("seat design, coarser grid (degree 2)", o, base, short="seat d=2")
             if args.shooting:
                 o = ocp(pb, MultipleShooting(intervals=25),
                         opts.replace(hessian_approximation="limited-memory"))
                 o["label"] = "MultipleShooting(intervals=25, RK4 2 ms), L-BFGS Hessian"
-                report("seat design, multiple shooting", o, None)
+                report("seat design, multiple shooting", o, None, short="seat shooting")
         if "seat_linear" in only:
             pb = seat_problem(scenarios=[sc], form="linear")
             o = ocp(pb, Collocation(intervals=N), opts)
             o["label"] = f"Collocation(intervals={N}), linearized passenger in the NLP"
             report("seat design, linearized passenger (verified with the nonlinear model)", o,
-                   None)
+                   None, short="seat linear")
 
     if "suspension" in only:
         from passenger_ocp.ocp.suspension import default_road_scenario, suspension_problem
@@ -183,7 +245,20 @@ def main(argv=None):
         o = ocp(pb, Collocation(intervals=N), opts)
         o["label"] = f"Collocation(intervals={N}), half-car + passenger (93 states)"
         report("suspension design: k_f, c_f, k_r, c_r over a 7 cm speed hump at 8 m/s", o,
-               None if args.no_scipy else scipy_baseline(pb))
+               None if args.no_scipy else scipy_baseline(pb), short="suspension")
+
+    if "combined" in only:
+        from passenger_ocp.ocp.combined import combined_problem, combined_scenarios
+
+        pb = combined_problem(scenarios=combined_scenarios(
+            road_duration=1.5 if args.quick else 2.0))
+        N = 16 if args.quick else 30
+        o = ocp(pb, Collocation(intervals=N), opts)
+        o["label"] = f"Collocation(intervals={N} per scenario), 3 scenarios x 93 states"
+        report("seat + suspension: 6 variables, hump at 6 and 9 m/s + ISO 8608 C road at "
+               "10 m/s, weights (1, 1, 10)", o, None if args.no_scipy else scipy_baseline(pb),
+               short="combined")
+    summary_table()
 
 
 if __name__ == "__main__":

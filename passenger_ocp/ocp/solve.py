@@ -296,7 +296,7 @@ def evaluate_design(problem, parameters=None, *, exact=True):
 
 
 def solve(problem, transcription=None, options=None, *, callback=None, verify=True,
-          backoff_rounds=3):
+          backoff_rounds=3, warm_backoff=True):
     """Solve a design problem.
 
     Parameters
@@ -322,6 +322,12 @@ def solve(problem, transcription=None, options=None, *, callback=None, verify=Tr
         design whose re-simulation satisfies every constraint (the last one if none
         does). The back-off applied is reported in ``DesignResult.backoff`` and every
         round in ``DesignResult.stats['rounds']``.
+    warm_backoff : bool, optional, keyword-only
+        Restart the back-off rounds warm (default True): from the previous optimum and
+        its multipliers with IPOPT's ``warm_start_init_point`` and a barrier parameter of
+        1e-6, through a second solver instance (its creation counts in
+        ``timings['solver_setup']``). False restarts them cold (``mu_init`` of
+        ``options``) from the previous optimum only.
 
     Returns
     -------
@@ -346,6 +352,8 @@ def solve(problem, transcription=None, options=None, *, callback=None, verify=Tr
         raise ParameterError(f"options must be IpoptOptions, got {type(options).__name__}")
     if not isinstance(verify, bool):
         raise ParameterError(f"verify must be True or False, got {verify!r}")
+    if not isinstance(warm_backoff, bool):
+        raise ParameterError(f"warm_backoff must be True or False, got {warm_backoff!r}")
     if isinstance(backoff_rounds, bool) or not isinstance(backoff_rounds, int) \
             or backoff_rounds < 0:
         raise ParameterError(f"backoff_rounds must be an int >= 0, got {backoff_rounds!r}")
@@ -363,6 +371,7 @@ def solve(problem, transcription=None, options=None, *, callback=None, verify=Tr
     t_nlp = time.perf_counter()
     solver = ca.nlpsol("design", "ipopt", tp.nlp, opts)
     t_create = time.perf_counter() - t_nlp
+    warm = None                        # [solver, lam_x, lam_g] of the back-off restarts
     pb = problem
     init = {v.name: v.initial for v in pb.variables}
     bounds = {v.name: (v.lower, v.upper) for v in pb.variables}
@@ -378,16 +387,22 @@ def solve(problem, transcription=None, options=None, *, callback=None, verify=Tr
     while True:
         tic = time.perf_counter()
         try:
-            # a back-off round restarts from the previous optimum (a warm start of the
-            # multipliers was measured not to help: 38 instead of 30 iterations)
-            sol = solver(x0=x0, lbx=tp.lbw, ubx=tp.ubw, lbg=lbg, ubg=ubg)
+            # a back-off round restarts from the previous optimum with its multipliers and
+            # a small barrier parameter (mu_init 1e-6, bound pushes 1e-9). Restarting
+            # with the multipliers alone (mu_init 1e-2) was measured not to help (38
+            # instead of 30 iterations on the seat problem)
+            if warm is None:
+                sol = solver(x0=x0, lbx=tp.lbw, ubx=tp.ubw, lbg=lbg, ubg=ubg)
+            else:
+                sol = warm[0](x0=x0, lbx=tp.lbw, ubx=tp.ubw, lbg=lbg, ubg=ubg,
+                              lam_x0=warm[1], lam_g0=warm[2])
         except RuntimeError as err:              # evaluation errors inside IPOPT
-            stats = solver.stats()
+            stats = (solver if warm is None else warm[0]).stats()
             raise SolverError(f"IPOPT failed: {err}",
                               status=stats.get("return_status", str(err)),
                               stats=stats) from err
         t_solve += time.perf_counter() - tic
-        stats = solver.stats()
+        stats = (solver if warm is None else warm[0]).stats()
         status = stats.get("return_status", "unknown")
         it = int(stats.get("iter_count", -1))
         iters += it
@@ -455,6 +470,20 @@ def solve(problem, transcription=None, options=None, *, callback=None, verify=Tr
         if not changed:
             break
         x0 = w
+        if warm_backoff:
+            if warm is None:
+                tic = time.perf_counter()
+                wopts = dict(opts)
+                wopts.pop("iteration_callback", None)
+                if callback is not None:
+                    wopts["iteration_callback"] = _Progress(tp, callback)
+                wopts.update({"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
+                              "ipopt.warm_start_bound_push": 1e-9,
+                              "ipopt.warm_start_slack_bound_push": 1e-9,
+                              "ipopt.warm_start_mult_bound_push": 1e-9})
+                warm = [ca.nlpsol("design_warm", "ipopt", tp.nlp, wopts), None, None]
+                t_create += time.perf_counter() - tic
+            warm[1:] = [np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel()]
     if verify and best is not None and not all(r.satisfied for r in reports.values()):
         # the last back-off round relaxed too far: return the best verified-feasible round
         J1v, w, ev, x_eq_opt, ver1, reports, params, status, shifts = best
