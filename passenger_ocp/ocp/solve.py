@@ -587,16 +587,20 @@ def _plain_stats(stats):
 
 
 class _Progress(ca.Callback):
-    """IPOPT iteration callback forwarding (iteration, objective, infeasibility)."""
+    """IPOPT iteration callback calling ``fn(iteration, objective)`` (objective unscaled).
 
-    def __init__(self, tp, fn):
+    ``nlp`` is any object with the NLP dict ``nlp.nlp`` (entries ``'x'``, ``'g'``) and the
+    objective scale ``nlp.J_scale`` (:class:`TranscribedProblem`, the speed planner's NLP).
+    """
+
+    def __init__(self, nlp, fn, *, name="progress"):
         ca.Callback.__init__(self)
         self.fn = fn
-        self.nx = tp.nlp["x"].numel()
-        self.ng = tp.nlp["g"].numel()
-        self.scale = tp.J_scale
+        self.nx = nlp.nlp["x"].numel()
+        self.ng = nlp.nlp["g"].numel()
+        self.scale = nlp.J_scale
         self.it = 0
-        self.construct("progress", {})
+        self.construct(name, {})
 
     def get_n_in(self):
         return ca.nlpsol_n_out()

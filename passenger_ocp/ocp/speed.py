@@ -136,6 +136,7 @@ import numpy as np
 from ..errors import InputShapeError, ModelValidityWarning, ParameterError, SolverError
 from .options import SUCCESS_STATUSES, IpoptOptions
 from .problem import ComfortObjective
+from .solve import _plain_stats, _Progress
 
 __all__ = [
     "SpeedProblem",
@@ -1080,7 +1081,7 @@ def plan_speed(problem=None, transcription=None, options=None, *, callback=None,
     nlp = _SpaceNLP(problem, tr)
     opts = options.to_casadi()
     if callback is not None:
-        opts["iteration_callback"] = _Progress(nlp, callback)
+        opts["iteration_callback"] = _Progress(nlp, callback, name="speed_progress")
     tic = time.perf_counter()
     solver = ca.nlpsol("speed_profile", "ipopt", nlp.nlp, opts)
     t_setup = time.perf_counter() - tic
@@ -1127,7 +1128,7 @@ def plan_speed(problem=None, transcription=None, options=None, *, callback=None,
                               + f" (last iterate: travel time {profile['t'][-1]:.4g} s, speed "
                               f"{np.min(profile['v']):.4g} .. {np.max(profile['v']):.4g} m/s)",
                               status=status,
-                              stats={**_plain(stats), "iterations": it, "rounds": rounds},
+                              stats={**_plain_stats(stats), "iterations": it, "rounds": rounds},
                               last_iterate={"profile": profile, "w": w})
         if not verify:
             break
@@ -1186,7 +1187,7 @@ def plan_speed(problem=None, transcription=None, options=None, *, callback=None,
                    "initial_verified": vi.objective if vi else nan,
                    "optimal_verified": vo.objective if vo else nan},
         constant_speed=cs, verification=ver, constraints=cons, sizes=nlp.sizes,
-        stats={**_plain(stats), "rounds": rounds, "speed_backoff": list(shift)},
+        stats={**_plain_stats(stats), "rounds": rounds, "speed_backoff": list(shift)},
         problem=problem, transcription=tr, _nlp=nlp, _w=w)
 
 
@@ -1196,54 +1197,3 @@ def _profile(nlp, w):
     return {"s": s, "t": X[:, nlp.i_t], "v": X[:, nlp.i_v], "a": X[:, nlp.i_a],
             "s_nodes": s[nc], "t_nodes": X[nc, nlp.i_t], "v_nodes": X[nc, nlp.i_v],
             "a_nodes": X[nc, nlp.i_a], "jerk": jerk}
-
-
-def _plain(stats):
-    keep = {}
-    for k, v in stats.items():
-        if isinstance(v, (int, float, str, bool)):
-            keep[k] = v
-        elif isinstance(v, dict):
-            keep[k] = {kk: vv for kk, vv in v.items() if isinstance(vv, (int, float, str, bool))}
-    return keep
-
-
-class _Progress(ca.Callback):
-    """IPOPT iteration callback forwarding (iteration, objective in J)."""
-
-    def __init__(self, nlp, fn):
-        ca.Callback.__init__(self)
-        self.fn = fn
-        self.nx = nlp.nlp["x"].numel()
-        self.ng = nlp.ng
-        self.scale = nlp.J_scale
-        self.it = 0
-        self.construct("speed_progress", {})
-
-    def get_n_in(self):
-        return ca.nlpsol_n_out()
-
-    def get_n_out(self):
-        return 1
-
-    def get_name_in(self, i):
-        return ca.nlpsol_out(i)
-
-    def get_name_out(self, i):
-        return "ret"
-
-    def get_sparsity_in(self, i):
-        n = ca.nlpsol_out(i)
-        if n == "f":
-            return ca.Sparsity.scalar()
-        if n in ("x", "lam_x"):
-            return ca.Sparsity.dense(self.nx)
-        if n in ("g", "lam_g"):
-            return ca.Sparsity.dense(self.ng)
-        return ca.Sparsity(0, 0)
-
-    def eval(self, arg):
-        d = dict(zip(ca.nlpsol_out(), arg))
-        self.fn(self.it, float(d["f"]) * self.scale)
-        self.it += 1
-        return [0]
