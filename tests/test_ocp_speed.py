@@ -182,9 +182,14 @@ def test_bad_bounds_are_rejected(kw, match):
 def test_failed_solve_raises_with_status_and_last_iterate():
     pb = SpeedProblem(road=vehicle.FlatRoad(), length=40.0, entry_speed=10.0,
                       exit_speed=10.0, time_weight=10.0)
+    seen = []
     with pytest.raises(SolverError) as ei:
-        plan_speed(pb, SpaceCollocation(coarse_length=5.0), IpoptOptions(max_iter=1))
+        plan_speed(pb, SpaceCollocation(coarse_length=5.0), IpoptOptions(max_iter=1),
+                   callback=lambda it, f: seen.append((it, f)))
     err = ei.value
+    # the progress callback saw IPOPT's iterations 0 and 1, with finite objectives (J)
+    assert [it for it, _ in seen] == [0, 1]
+    assert all(math.isfinite(f) and f > 0 for _, f in seen)
     assert err.status == "Maximum_Iterations_Exceeded"
     assert err.stats["iterations"] == 1
     assert err.last_iterate["profile"]["v"].size > 0
