@@ -79,6 +79,8 @@ Design decisions (and why)
   (measured; the same can happen in ``PassengerModel.simulate`` with ``hold='spline'``).
 """
 
+from .combined import (COMBINED_WEIGHTS, combined_problem, combined_scenarios, design_combined,
+                       short_random_road_scenario)
 from .frequency import FrequencyDomain, RoadSpectrum, expected_values, random_road_scenario
 from .options import SUCCESS_STATUSES, IpoptOptions
 from .plants import EquilibriumBlock, OdePlant, PassengerPlant, Plant, VehiclePassengerPlant
@@ -119,6 +121,11 @@ __all__ = [
     "SUSPENSION_VARIABLES",
     "suspension_problem",
     "default_road_scenario",
+    "COMBINED_WEIGHTS",
+    "combined_scenarios",
+    "combined_problem",
+    "design_combined",
+    "short_random_road_scenario",
     "MultipleShooting",
     "Collocation",
     "FrequencyDomain",
