@@ -16,7 +16,8 @@ Problem, transcription and solver are separate objects (rockit/acados style)::
     t, q = result.signal("cushion_q")                 # verified (exact) re-simulation
 
 Ready-made problems: :func:`seat_problem` / :func:`design_seat` (:mod:`.seat`),
-:func:`~.suspension.suspension_problem` (:mod:`.suspension`), the frequency-domain
+:func:`~.suspension.suspension_problem` (:mod:`.suspension`), seat + suspension over
+several weighted scenarios (:func:`combined_problem`, :mod:`.combined`), the frequency-domain
 variant for ISO 8608 roads (:class:`FrequencyDomain`, :func:`random_road_scenario`), and
 speed-profile planning over a road (:class:`SpeedProblem`, :func:`plan_speed`,
 :mod:`.speed`, its own space-domain transcription and design decisions).
