@@ -2,6 +2,8 @@
 
 import json
 
+import numpy as np
+
 import pytest
 
 from passenger_ocp.ocp.cli import design_seat_main, design_suspension_main, load_config
@@ -44,3 +46,20 @@ def test_infeasible_cli_reports_status(tmp_path):
     assert design_seat_main(["--config", str(toml), "--output", str(out), "--no-plots"]) == 2
     summary = json.loads((out / "summary.json").read_text())
     assert summary["success"] is False and summary["status"] == "Infeasible_Problem_Detected"
+
+
+def test_iso8608_scenario_starts_on_level_road():
+    # the road is faded in, so the static state is the initial condition: zero road
+    # elevation under both tyres at t = 0 (rates ~1e-5 m/s from the profile's
+    # interpolation), and the class-C roughness afterwards
+    from passenger_ocp.ocp.cli import _scenario_from
+
+    sc = _scenario_from({"kind": "iso8608", "road_class": "C", "speed": 10.0,
+                         "duration": 2.0, "road_seed": 3}, ".", road=True)
+    u = np.asarray(sc.u)
+    assert np.max(np.abs(u[0])) < 1e-4
+    assert np.std(u[sc.t > 1.0, 1]) > 1e-3            # road_z_f: a rough road (m)
+    with pytest.raises(ParameterError, match="road_length"):
+        from passenger_ocp.ocp.cli import _check_keys, _SCEN_KEYS
+
+        _check_keys({"road_length": 50.0}, _SCEN_KEYS, "scenario")

@@ -64,7 +64,7 @@ _SECTIONS = {"design", "scenario", "objective", "solver", "output"}
 _DESIGN_KEYS = {"variables", "include", "travel_limit", "keep_contact", "form",
                 "suspension_travel", "tyre_load_margin"}
 _SCEN_KEYS = {"kind", "speed", "length", "height", "shape", "duration", "dt", "lead", "weight",
-              "name", "file", "rms", "band", "seed", "channels", "road_class", "road_length",
+              "name", "file", "rms", "band", "seed", "channels", "road_class", "fade",
               "road_seed"}
 _OBJ_KEYS = {"joints", "directions", "weights"}
 _SOLVER_KEYS = {"transcription", "intervals", "degree", "substeps", "max_iter", "tol",
@@ -144,9 +144,14 @@ def _scenario_from(spec, base_dir, *, road=False):
             rd = cls(start=speed * lead, length=float(spec.get("length", 3.7)),
                      height=float(spec.get("height", 0.07)))
         elif kind == "iso8608":
-            rd = vehicle.iso8608(spec.get("road_class", "C"),
-                                 length=float(spec.get("road_length", speed * duration + 20)),
-                                 seed=int(spec.get("road_seed", 1)))
+            # faded in from level road, so that the static state is the exact start (a
+            # profile starting at a nonzero elevation would count a start-up transient)
+            from .combined import short_random_road_scenario
+
+            return short_random_road_scenario(
+                spec.get("road_class", "C"), speed=speed, duration=duration,
+                seed=int(spec.get("road_seed", 1)), fade=float(spec.get("fade", 3.0)),
+                dt=float(spec.get("dt", 1e-3)), weight=weight, name=name)
         else:
             raise ParameterError(f"scenario kind {kind!r}: for the suspension use 'hump' or "
                                  "'iso8608'")
