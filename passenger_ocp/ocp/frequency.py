@@ -27,6 +27,18 @@ made by :func:`random_road_scenario`), whose time-domain realization (the scenar
 ``t``, ``u``) is what :func:`solve` re-simulates with the exact nonlinear model: the
 verified objective is the time average over a long nonlinear run (after the
 ``settle`` window), a direct cross-check of the expected value.
+
+Validity (measured)
+-------------------
+The expected index is the *linear* model's. Against 40 s runs of the exact nonlinear car
++ passenger on realizations of the same road (default suspension and seat, 15 m/s, seeds
+2 and 3), it is low by 1.4-2.2 % on class A, 2.4 % on class B, 5.4-6.5 % on class C and
+13.7-15.1 % on class D: the nonlinear index grows faster than the road's PSD (x4.18 from
+B to C, x4 for the linear model), as the one-sided elements and the large rotations
+engage. The issue's 5 % agreement therefore holds on classes A-B at this speed, not on C
+and above (the tests cross-check class B); on rough roads the frequency-domain optimum
+is a starting point whose exact re-simulation (:func:`solve` always runs it) is the
+number to trust.
 """
 
 from __future__ import annotations
