@@ -34,12 +34,13 @@ import shutil
 import subprocess
 import tempfile
 import time
+import warnings
 
 import casadi as ca
 
 from .errors import PassengerOCPError
 
-__all__ = ["compiled", "cache_dir", "compiler", "CompilerUnavailableError"]
+__all__ = ["compiled", "compiled_or_none", "cache_dir", "compiler", "CompilerUnavailableError"]
 
 _log = logging.getLogger("passenger_ocp")
 
@@ -79,6 +80,19 @@ def _key(fn, jacobian):
     h.update(f"|casadi {ca.__version__}|flags {' '.join(FLAGS)}|format {_FORMAT}"
              f"|jacobian {bool(jacobian)}".encode())
     return h.hexdigest()[:20]
+
+
+def compiled_or_none(fn, *, stacklevel=2):
+    """:func:`compiled` ``(fn)``, or None with a :class:`RuntimeWarning` when no C compiler
+    is available (the fallback of ``simulate(..., compiled=True)``: the caller then uses
+    CasADi's virtual machine). ``stacklevel`` is passed to :func:`warnings.warn`, counted
+    from the caller of this function."""
+    try:
+        return compiled(fn)
+    except CompilerUnavailableError as err:
+        warnings.warn(f"compiled=True: {err}; using CasADi's virtual machine",
+                      RuntimeWarning, stacklevel=stacklevel + 1)
+        return None
 
 
 def compiled(fn, *, jacobian=True):

@@ -98,7 +98,6 @@ from __future__ import annotations
 
 import math
 import time
-import warnings
 
 import casadi as ca
 import numpy as np
@@ -665,15 +664,10 @@ class CoupledModel:
     def _compiled_f(self, smooth):
         """Compiled copy of :attr:`f` / :attr:`f_smooth`, or None (with a warning) when no
         C compiler is available."""
-        from .compiled import CompilerUnavailableError, compiled
+        from .compiled import compiled_or_none
         cache = self.__dict__.setdefault("_cfun", {})
         if smooth not in cache:
-            try:
-                cache[smooth] = compiled(self.f_smooth if smooth else self.f)
-            except CompilerUnavailableError as err:
-                warnings.warn(f"compiled=True: {err}; using CasADi's virtual machine",
-                              RuntimeWarning, stacklevel=3)
-                cache[smooth] = None
+            cache[smooth] = compiled_or_none(self.f_smooth if smooth else self.f, stacklevel=3)
         return cache[smooth]
 
     def __repr__(self):

@@ -694,15 +694,11 @@ class PassengerModel:
     def _compiled_dynamics(self, smooth):
         """The compiled (C) copy of :attr:`dynamics` / :attr:`dynamics_smooth`, or None
         with a warning when no C compiler is available (:mod:`passenger_ocp.compiled`)."""
-        from .compiled import CompilerUnavailableError, compiled
+        from .compiled import compiled_or_none
         cache = self.__dict__.setdefault("_cfun", {})
         if smooth not in cache:
-            try:
-                cache[smooth] = compiled(self.dynamics_smooth if smooth else self.dynamics)
-            except CompilerUnavailableError as err:
-                warnings.warn(f"compiled=True: {err}; using CasADi's virtual machine",
-                              RuntimeWarning, stacklevel=4)
-                cache[smooth] = None
+            cache[smooth] = compiled_or_none(self.dynamics_smooth if smooth else self.dynamics,
+                                             stacklevel=4)
         return cache[smooth]
 
     def _integrator(self, tgrid, *, rtol, atol, smooth, compiled=False):

@@ -52,7 +52,7 @@ import numpy as np
 
 from ..errors import InputShapeError, ParameterError
 from .problem import DesignProblem, Scenario
-from .transcription import TranscribedProblem
+from .transcription import TranscribedProblem, design_block
 
 __all__ = ["RoadSpectrum", "random_road_scenario", "FrequencyDomain", "expected_values"]
 
@@ -296,24 +296,7 @@ def _build(problem, tr):
     tic = time.perf_counter()
     pb, plant = problem, problem.plant
     cols = _road_columns(plant)
-    p0 = pb.initial_parameters()
-    eqb = plant.equilibrium_block(p0)
-    nd = len(pb.variables)
-    s = ca.MX.sym("s", nd)
-    we = ca.MX.sym("w_eq", eqb.nw)
-    P = [ca.MX(float(v)) for v in p0]
-    lbw, ubw, w0 = [], [], []
-    for k, v in enumerate(pb.variables):
-        P[plant.p_names.index(v.name)] = v.from_scaled(s[k])
-        lo, hi = v.scaled_bounds()
-        lbw.append(lo)
-        ubw.append(hi)
-        w0.append(v.to_scaled(v.initial))
-    P = ca.vertcat(*P)
-    lbw += [-np.inf] * eqb.nw
-    ubw += [np.inf] * eqb.nw
-    w0 += list(eqb.w0 / eqb.w_scale)
-    x_eq, g_eq = eqb.fun(we * ca.DM(eqb.w_scale), P)
+    p0, nd, eqb, s, we, P, lbw, ubw, w0, x_eq, g_eq = design_block(pb)
     thf = plant.theta_function()
     Lf, reff, obj_names = plant.objective_functions(pb.objective)
     # objective as weighted squared signals: recover names and weights from Lf

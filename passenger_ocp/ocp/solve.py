@@ -386,25 +386,13 @@ def solve(problem, transcription=None, options=None, *, callback=None, verify=Tr
     J0v = float("nan")
     while True:
         tic = time.perf_counter()
-        try:
-            # a back-off round restarts from the previous optimum with its multipliers and
-            # a small barrier parameter (mu_init 1e-6, bound pushes 1e-9). Restarting
-            # with the multipliers alone (mu_init 1e-2) was measured not to help (38
-            # instead of 30 iterations on the seat problem)
-            if warm is None:
-                sol = solver(x0=x0, lbx=tp.lbw, ubx=tp.ubw, lbg=lbg, ubg=ubg)
-            else:
-                sol = warm[0](x0=x0, lbx=tp.lbw, ubx=tp.ubw, lbg=lbg, ubg=ubg,
-                              lam_x0=warm[1], lam_g0=warm[2])
-        except RuntimeError as err:              # evaluation errors inside IPOPT
-            stats = (solver if warm is None else warm[0]).stats()
-            raise SolverError(f"IPOPT failed: {err}",
-                              status=stats.get("return_status", str(err)),
-                              stats=stats) from err
+        # a back-off round restarts from the previous optimum with its multipliers and a
+        # small barrier parameter (WARM_START_OPTIONS). Restarting with the multipliers
+        # alone (mu_init 1e-2) was measured not to help (38 instead of 30 iterations on
+        # the seat problem)
+        sol, stats, status, it = _ipopt_round(solver, warm, x0=x0, lbx=tp.lbw, ubx=tp.ubw,
+                                              lbg=lbg, ubg=ubg)
         t_solve += time.perf_counter() - tic
-        stats = (solver if warm is None else warm[0]).stats()
-        status = stats.get("return_status", "unknown")
-        it = int(stats.get("iter_count", -1))
         iters += it
         w = np.asarray(sol["x"]).ravel()
         params = tp.design_values(w)
@@ -477,10 +465,7 @@ def solve(problem, transcription=None, options=None, *, callback=None, verify=Tr
                 wopts.pop("iteration_callback", None)
                 if callback is not None:
                     wopts["iteration_callback"] = _Progress(tp, callback)
-                wopts.update({"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
-                              "ipopt.warm_start_bound_push": 1e-9,
-                              "ipopt.warm_start_slack_bound_push": 1e-9,
-                              "ipopt.warm_start_mult_bound_push": 1e-9})
+                wopts.update(WARM_START_OPTIONS)
                 warm = [ca.nlpsol("design_warm", "ipopt", tp.nlp, wopts), None, None]
                 t_create += time.perf_counter() - tic
             warm[1:] = [np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel()]
@@ -574,6 +559,34 @@ def _eq_signal(pb, sig, x_eq, p):
     plant = pb.plant
     return float(plant.signal_values([sig], np.asarray(x_eq)[None, :],
                                      np.zeros((1, plant.nu)), p)[0, 0])
+
+
+#: ``nlpsol`` options of a warm IPOPT restart from a previous optimum and its multipliers
+#: (the constraint back-off rounds of :func:`solve` and of the speed planner): a small
+#: barrier parameter and bound pushes, so that IPOPT stays near the optimum.
+WARM_START_OPTIONS = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
+                      "ipopt.warm_start_bound_push": 1e-9,
+                      "ipopt.warm_start_slack_bound_push": 1e-9,
+                      "ipopt.warm_start_mult_bound_push": 1e-9}
+
+
+def _ipopt_round(solver, warm, **args):
+    """One IPOPT call: cold with ``solver``, or warm with ``warm = (solver, lam_x, lam_g)``.
+
+    Returns ``(solution, stats, return_status, iterations)``; an evaluation error inside
+    IPOPT raises :class:`SolverError` with the status and statistics of the solver used.
+    """
+    used = solver if warm is None else warm[0]
+    if warm is not None:
+        args = {**args, "lam_x0": warm[1], "lam_g0": warm[2]}
+    try:
+        sol = used(**args)
+    except RuntimeError as err:
+        stats = used.stats()
+        raise SolverError(f"IPOPT failed: {err}", status=stats.get("return_status", str(err)),
+                          stats=stats) from err
+    stats = used.stats()
+    return sol, stats, stats.get("return_status", "unknown"), int(stats.get("iter_count", -1))
 
 
 def _plain_stats(stats):

@@ -136,7 +136,7 @@ import numpy as np
 from ..errors import InputShapeError, ModelValidityWarning, ParameterError, SolverError
 from .options import SUCCESS_STATUSES, IpoptOptions
 from .problem import ComfortObjective
-from .solve import _plain_stats, _Progress
+from .solve import WARM_START_OPTIONS, _ipopt_round, _plain_stats, _Progress
 
 __all__ = [
     "SpeedProblem",
@@ -1102,20 +1102,9 @@ def plan_speed(problem=None, transcription=None, options=None, *, callback=None,
     warm = None                              # (solver, lam_x, lam_g) for back-off rounds
     while True:
         tic = time.perf_counter()
-        try:
-            if warm is None:
-                sol = solver(x0=x0, lbx=lbw, ubx=ubw, lbg=zero, ubg=zero)
-            else:
-                sol = warm[0](x0=x0, lbx=lbw, ubx=ubw, lbg=zero, ubg=zero, lam_x0=warm[1],
-                              lam_g0=warm[2])
-        except RuntimeError as err:
-            stats = solver.stats()
-            raise SolverError(f"IPOPT failed: {err}",
-                              status=stats.get("return_status", str(err)), stats=stats) from err
+        sol, stats, status, it = _ipopt_round(solver, warm, x0=x0, lbx=lbw, ubx=ubw,
+                                              lbg=zero, ubg=zero)
         t_solve += time.perf_counter() - tic
-        stats = (solver if warm is None else warm[0]).stats()
-        status = stats.get("return_status", "unknown")
-        it = int(stats.get("iter_count", -1))
         iters += it
         w = np.asarray(sol["x"]).ravel()
         profile = _profile(nlp, w)
@@ -1157,10 +1146,7 @@ def plan_speed(problem=None, transcription=None, options=None, *, callback=None,
         if warm is None:
             tic = time.perf_counter()
             wopts = dict(opts)
-            wopts.update({"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
-                          "ipopt.warm_start_bound_push": 1e-9,
-                          "ipopt.warm_start_slack_bound_push": 1e-9,
-                          "ipopt.warm_start_mult_bound_push": 1e-9})
+            wopts.update(WARM_START_OPTIONS)
             warm = [ca.nlpsol("speed_profile_warm", "ipopt", nlp.nlp, wopts)]
             t_setup += time.perf_counter() - tic
         warm[1:] = [np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel()]

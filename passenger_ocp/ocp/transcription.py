@@ -239,6 +239,38 @@ class TranscribedProblem:
         return b.times, X.T
 
 
+def design_block(pb):
+    """The NLP variables every transcription starts from: design and equilibrium.
+
+    Returns ``(p0, nd, eqb, s, we, P, lbw, ubw, w0, x_eq, g_eq)``: the initial parameter
+    vector and number of design variables; the plant's :class:`EquilibriumBlock`; the MX
+    symbols of the scaled design variables ``s`` and equilibrium unknowns ``we``; the
+    parameter vector ``P`` as an expression of ``s``; the bounds and initial guess (lists,
+    design then equilibrium entries); the equilibrium state ``x_eq`` and its equations
+    ``g_eq`` (= 0) as expressions of ``(we, P)``.
+    """
+    plant = pb.plant
+    p0 = pb.initial_parameters()
+    eqb = plant.equilibrium_block(p0)
+    nd = len(pb.variables)
+    s = ca.MX.sym("s", nd)
+    we = ca.MX.sym("w_eq", eqb.nw)
+    P = [ca.MX(float(v)) for v in p0]
+    lbw, ubw, w0 = [], [], []
+    for k, v in enumerate(pb.variables):
+        P[plant.p_names.index(v.name)] = v.from_scaled(s[k])
+        lo, hi = v.scaled_bounds()
+        lbw.append(lo)
+        ubw.append(hi)
+        w0.append(v.to_scaled(v.initial))
+    P = ca.vertcat(*P)
+    lbw += [-np.inf] * eqb.nw
+    ubw += [np.inf] * eqb.nw
+    w0 += list(eqb.w0 / eqb.w_scale)
+    x_eq, g_eq = eqb.fun(we * ca.DM(eqb.w_scale), P)
+    return p0, nd, eqb, s, we, P, lbw, ubw, w0, x_eq, g_eq
+
+
 def _input_expression(sc, t):
     """The scenario's input at (symbolic) time ``t``, interpolated as in ``input_at``."""
     if sc.hold == "spline":
@@ -260,25 +292,7 @@ class _Builder:
     def build(self):
         tic = time.perf_counter()
         pb, plant = self.pb, self.plant
-        p0 = pb.initial_parameters()
-        eqb = plant.equilibrium_block(p0)
-        nd = len(pb.variables)
-        # --- decision variables: design (scaled), equilibrium (scaled) -------------------
-        s = ca.MX.sym("s", nd)
-        we = ca.MX.sym("w_eq", eqb.nw)
-        P = [ca.MX(float(v)) for v in p0]
-        lbw, ubw, w0 = [], [], []
-        for k, v in enumerate(pb.variables):
-            P[plant.p_names.index(v.name)] = v.from_scaled(s[k])
-            lo, hi = v.scaled_bounds()
-            lbw.append(lo)
-            ubw.append(hi)
-            w0.append(v.to_scaled(v.initial))
-        P = ca.vertcat(*P)
-        lbw += [-np.inf] * eqb.nw
-        ubw += [np.inf] * eqb.nw
-        w0 += list(eqb.w0 / eqb.w_scale)
-        x_eq, g_eq = eqb.fun(we * ca.DM(eqb.w_scale), P)
+        p0, nd, eqb, s, we, P, lbw, ubw, w0, x_eq, g_eq = design_block(pb)
         thf = plant.theta_function()
         Lf, reff, obj_names = plant.objective_functions(pb.objective)
         # path constraints
