@@ -226,6 +226,10 @@ def test_bad_signals_and_options(plant):
         IpoptOptions(max_iter="10")
     with pytest.raises(ParameterError, match="linear_solver"):
         IpoptOptions(linear_solver="magic")
+    with pytest.raises(ParameterError, match="mu_oracle.*'mehrotra'"):
+        IpoptOptions(mu_oracle="mehrotra")
+    with pytest.raises(ParameterError, match="mumps_permuting_scaling"):
+        IpoptOptions(mumps_permuting_scaling=0.5)
     with pytest.raises(TypeError):
         IpoptOptions(maxiter=10)          # unknown keyword
     with pytest.raises(ParameterError):

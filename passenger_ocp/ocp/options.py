@@ -15,6 +15,7 @@ SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 _LINEAR_SOLVERS = ("mumps", "ma27", "ma57", "ma77", "ma86", "ma97", "pardiso", "spral")
 _HESSIANS = ("exact", "limited-memory")
 _MU = ("monotone", "adaptive")
+_MU_ORACLES = ("probing", "quality-function", "loqo")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -42,6 +43,12 @@ class IpoptOptions:
         Exact Hessian of the Lagrangian from CasADi's AD (default) or L-BFGS.
     mu_strategy : {'monotone', 'adaptive'}
         Barrier-parameter update (default ``'adaptive'``).
+    mu_oracle : {'probing', 'quality-function', 'loqo'}
+        How the adaptive strategy picks the barrier parameter (default ``'probing'``,
+        Mehrotra's probing heuristic; IPOPT's own default is ``'quality-function'``).
+        Measured on the default seat design: 18 iterations and 24.0 s with probing, 23
+        and 28.9 s with the quality function, 37 and 36.9 s with LOQO (same optimum);
+        suspension design: 46 iterations and 44.4 s against 55 and 53.3 s.
     mu_init : float
         Initial barrier parameter (default 1e-2: the initial guess is a simulation,
         i.e. feasible for the dynamics).
@@ -52,6 +59,11 @@ class IpoptOptions:
         10x slower on the collocation KKT systems of the passenger model.
     mumps_pivot_order : int
         MUMPS ordering (default 5 = METIS; 7 = automatic).
+    mumps_permuting_scaling : int
+        MUMPS column permutation and scaling before the analysis (default 0: none;
+        IPOPT's default is 7, automatic). On the collocation KKT system of the seat design
+        (50 elements, 33,600 rows) the symbolic analysis took 1.9 s with 7 and 0.27 s with
+        0, at the same iterations and optimum (measured).
     bound_relax_factor : float
         IPOPT's relaxation of the bounds (default 0: none). IPOPT's own default (1e-8 of
         each scaled bound) let an optimum at a bound come back outside it (a seat cushion
@@ -75,16 +87,18 @@ class IpoptOptions:
     linear_solver: str = "mumps"
     hessian_approximation: str = "exact"
     mu_strategy: str = "adaptive"
+    mu_oracle: str = "probing"
     mu_init: float = 1e-2
     max_wall_time: float = 1e20
     mumps_scaling: int = 8
     mumps_pivot_order: int = 5
+    mumps_permuting_scaling: int = 0
     bound_relax_factor: float = 0.0
     extra: tuple = ()
 
     def __post_init__(self):
         for name in ("max_iter", "print_level", "acceptable_iter", "mumps_scaling",
-                     "mumps_pivot_order"):
+                     "mumps_pivot_order", "mumps_permuting_scaling"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int):
                 raise ParameterError(f"IpoptOptions.{name} must be an int, got {v!r}")
@@ -107,6 +121,9 @@ class IpoptOptions:
         if self.mu_strategy not in _MU:
             raise ParameterError(f"IpoptOptions.mu_strategy must be one of {_MU}, "
                                  f"got {self.mu_strategy!r}")
+        if self.mu_oracle not in _MU_ORACLES:
+            raise ParameterError(f"IpoptOptions.mu_oracle must be one of {_MU_ORACLES}, "
+                                 f"got {self.mu_oracle!r}")
         v = self.bound_relax_factor
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
                 or v < 0:
@@ -140,6 +157,7 @@ class IpoptOptions:
             "linear_solver": self.linear_solver,
             "hessian_approximation": self.hessian_approximation,
             "mu_strategy": self.mu_strategy,
+            "mu_oracle": self.mu_oracle,
             "mu_init": self.mu_init,
             "max_wall_time": self.max_wall_time,
             "bound_relax_factor": float(self.bound_relax_factor),
@@ -148,6 +166,7 @@ class IpoptOptions:
         if self.linear_solver == "mumps":
             ip["mumps_scaling"] = self.mumps_scaling
             ip["mumps_pivot_order"] = self.mumps_pivot_order
+            ip["mumps_permuting_scaling"] = self.mumps_permuting_scaling
         ip.update(dict(self.extra))
         opts = {f"ipopt.{k}": v for k, v in ip.items()}
         opts["print_time"] = False

@@ -136,7 +136,7 @@ import numpy as np
 from ..errors import InputShapeError, ModelValidityWarning, ParameterError, SolverError
 from .options import SUCCESS_STATUSES, IpoptOptions
 from .problem import ComfortObjective
-from .solve import WARM_START_OPTIONS, _ipopt_round, _plain_stats, _Progress
+from .solve import _ipopt_round, _plain_stats, _Progress, warm_solver
 
 __all__ = [
     "SpeedProblem",
@@ -1145,9 +1145,7 @@ def plan_speed(problem=None, transcription=None, options=None, *, callback=None,
         # (a cold restart took 21-23 iterations on the flat-road test, more than the solve)
         if warm is None:
             tic = time.perf_counter()
-            wopts = dict(opts)
-            wopts.update(WARM_START_OPTIONS)
-            warm = [ca.nlpsol("speed_profile_warm", "ipopt", nlp.nlp, wopts)]
+            warm = [warm_solver(solver, "speed_profile_warm", nlp.nlp, opts)]
             t_setup += time.perf_counter() - tic
         warm[1:] = [np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel()]
     Jopt, Iopt, Topt, _ = (float(v) for v in nlp.eval_fn(w))
