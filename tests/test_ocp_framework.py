@@ -238,3 +238,39 @@ def test_bad_signals_and_options(plant):
         MultipleShooting(integrator="euler")
     with pytest.raises(ParameterError, match="no passenger"):
         DesignProblem(plant=plant, variables={"c": (1, 10)}, scenarios=[sine_scenario()])
+
+
+def test_refinement_points_lie_on_the_collocation_polynomial():
+    # the Lagrange basis of the element's d + 1 nodes reproduces every polynomial of
+    # degree <= d exactly at the refinement points (closed form)
+    from passenger_ocp.ocp.transcription import (_collocation_coefficients, _lagrange_basis,
+                                                 _refinement_points)
+    for d in (1, 2, 3, 4):
+        tau = _collocation_coefficients(d, "radau")[0]
+        pts = _refinement_points(tau, 2)
+        assert pts.size == 2 * d and np.all(np.diff(pts) > 0)
+        assert np.all((pts > 0) & (pts < 1)) and not np.any(np.isin(pts, tau))
+        L = _lagrange_basis(tau, pts)
+        coeff = np.arange(1.0, d + 2)
+        values = np.polyval(coeff, tau) @ L
+        np.testing.assert_allclose(values, np.polyval(coeff, pts), rtol=0, atol=1e-12)
+
+
+def test_constraint_refinement_reduces_the_verified_violation(plant):
+    # a travel limit that binds: the peak of |rel - rel_eq| lies between collocation
+    # points of a coarse grid, so checking there only lets the exact re-simulation exceed
+    # it; refinement points on the collocation polynomial catch most of the excess
+    pb = DesignProblem(plant=plant, variables={"c": (0.2, 20.0), "k": (40.0, 200.0)},
+                       scenarios=[sine_scenario()],
+                       objective=QuadraticObjective({"acc": 1.0, "rel": WR}),
+                       constraints=[PathConstraint("rel", lower=-0.006, upper=0.006,
+                                                   relative=True)])
+    excess = {}
+    for k in (0, 3):
+        r = solve(pb, Collocation(intervals=20, constraint_refinement=k), backoff_rounds=0)
+        c = r.constraints[0]
+        excess[k] = max(c.verified_max - 0.006, -0.006 - c.verified_min)
+        # the NLP's own extreme respects the bound in both cases
+        assert c.optimizer_max <= 0.006 + 1e-9 and c.optimizer_min >= -0.006 - 1e-9
+    assert excess[0] > 0                          # the coarse grid misses the peak
+    assert excess[3] < 0.5 * excess[0]

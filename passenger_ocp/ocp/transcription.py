@@ -124,6 +124,15 @@ class Collocation:
         ``2 J_e^T J_e`` of the objective's weighted residuals ``e`` at the collocation
         points (positive semi-definite, very sparse; the constraints' curvature is
         dropped).
+    constraint_refinement : int
+        Path constraints hold at every collocation point and, in addition, at this many
+        points evenly spaced inside each gap between consecutive points of an element
+        (default 0: collocation points only), where the state is the element's
+        collocation polynomial and the input the scenario's. It catches peaks between the
+        points, not the collocation's own trajectory error. Measured: SDOF travel limit on
+        20 elements, verified excess 0.80 mm (0) vs 0.22 mm (1 or 3); suspension design
+        (50 elements), back-off needed 2.1 mm (0) vs 1.3-1.4 mm (1-2), verified optimum
+        0.07 % lower, but 69-91 instead of 46 iterations, so it is not the default.
     """
 
     intervals: int = 60
@@ -131,11 +140,13 @@ class Collocation:
     scheme: str = "radau"
     parallelization: str = "thread"
     hessian: str = "exact"
+    constraint_refinement: int = 0
 
     def __post_init__(self):
         if self.hessian not in ("exact", "gauss-newton"):
             raise ParameterError(f"hessian must be 'exact' or 'gauss-newton', got {self.hessian!r}")
         _int_option("intervals", self.intervals, 1)
+        _int_option("constraint_refinement", self.constraint_refinement, 0)
         _int_option("degree", self.degree, 1)
         if self.degree > 9:
             raise ParameterError(f"degree must be <= 9, got {self.degree}")
@@ -148,6 +159,22 @@ class Collocation:
     def build(self, problem):
         """Transcribe ``problem``; returns a :class:`TranscribedProblem`."""
         return _Builder(problem, self).build()
+
+
+def _refinement_points(tau, k):
+    """``k`` evenly spaced points inside each gap of the element's nodes ``tau``."""
+    return np.array([tau[j] + (i / (k + 1)) * (tau[j + 1] - tau[j])
+                     for j in range(len(tau) - 1) for i in range(1, k + 1)])
+
+
+def _lagrange_basis(tau, points):
+    """``L[r, e]``: the Lagrange polynomial of node ``r`` of ``tau`` at ``points[e]``."""
+    L = np.ones((len(tau), len(points)))
+    for r in range(len(tau)):
+        for q in range(len(tau)):
+            if q != r:
+                L[r] *= (np.asarray(points) - tau[q]) / (tau[r] - tau[q])
+    return L
 
 
 def _collocation_coefficients(d, scheme):
@@ -612,7 +639,12 @@ class _Builder:
         nc = len(self.pb.constraints)
         tk = sc.t[0] + h * np.arange(N)
         tcol = (tk[:, None] + h * tau[None, 1:])              # (N, d)
-        Ucol = sc.input_at(tcol.ravel()).reshape(N, d, nu)
+        # extra constraint points inside the element (on its collocation polynomial); their
+        # inputs follow the d collocation points' in the columns of U
+        tref = _refinement_points(tau, tr.constraint_refinement) if nc else np.zeros(0)
+        Lref = _lagrange_basis(tau, tref)
+        tall = np.concatenate([tcol, tk[:, None] + h * tref[None, :]], axis=1)
+        Ucol = sc.input_at(tall.ravel()).reshape(N, d + tref.size, nu)
         x0_num = np.asarray(plant.initial_state(xeq0, sc), dtype=float).ravel()
         # layout of the state variables (columns of Z): per element its start node and its d
         # collocation points, then the final node. The node variables are kept for Radau too
@@ -632,14 +664,14 @@ class _Builder:
         Xsim = np.asarray(res.x)[np.searchsorted(tu, np.round(times, 12))]
         x_ref = x0_num.copy()
         S = self._scaling(Xsim)
-        Fc = self._col_function(h, C, D, B, d, Lf, sigf, x_ref, S)
+        Fc = self._col_function(h, C, D, B, d, Lf, sigf, x_ref, S, Lref)
         r0 = np.asarray(reff(xeq0, theta0)).ravel()
         zsim = ((Xsim - x_ref) / S).T                         # (nx, npts)
         # consistent guess: Newton on each element in turn, seeded by the CVODES values
         Zs = ca.MX.sym("Zc", nx * d)
         z0s = ca.MX.sym("z0", nx)
         ths = ca.MX.sym("th", nth)
-        Us = ca.MX.sym("U", nu, d)
+        Us = ca.MX.sym("U", nu, d + tref.size)
         Gf = ca.Function("G", [Zs, z0s, ths, Us],
                          [Fc(z0s, ca.reshape(Zs, nx, d), ths, Us, ca.DM(r0))[0]])
         rf = ca.rootfinder("colinit", "newton", Gf, {"abstol": 1e-9, "max_iter": 30,
@@ -685,7 +717,7 @@ class _Builder:
             x0c = ca.DM(x_ref) + ca.DM(S) * Z[:, 0]
             c0 = sigf(x0c, ca.DM(sc.input_at([sc.t[0]])[0]), theta)
             allc = ca.horzcat(c0, ccol)
-            gc, lc, uc = self._bounds_for(allc, c_eq, c_eq0, 1 + N * d)
+            gc, lc, uc = self._bounds_for(allc, c_eq, c_eq0, 1 + N * (d + tref.size))
             g += gc
             lb += lc
             ub += uc
@@ -696,14 +728,15 @@ class _Builder:
         blk.consistent_guess = ok
         return blk, ca.vec(Z), g, lb, ub, ca.sum2(Jk) / T, cmax, cmin
 
-    def _col_function(self, h, C, D, B, d, Lf, sigf, x_ref, S):
+    def _col_function(self, h, C, D, B, d, Lf, sigf, x_ref, S, Lref):
         plant = self.plant
         nx, nu, nth = plant.nx, plant.nu, plant.ntheta
         nr = Lf.size1_in(3)
+        ne = Lref.shape[1]
         z0 = ca.SX.sym("z0", nx)
         Zc = ca.SX.sym("Zc", nx, d)
         th = ca.SX.sym("theta", nth)
-        U = ca.SX.sym("U", nu, d)
+        U = ca.SX.sym("U", nu, d + ne)
         r = ca.SX.sym("r", nr)
         zk = [z0] + [Zc[:, j] for j in range(d)]
         xr, Sd = ca.DM(x_ref), ca.DM(S)
@@ -721,6 +754,10 @@ class _Builder:
             es.append(math.sqrt(B[j] * h) * Lj[2])
             if sigf is not None:
                 cs.append(sigf(xj, U[:, j - 1], th))
+        if sigf is not None:
+            for e in range(ne):
+                ze = sum(Lref[rr, e] * zk[rr] for rr in range(d + 1))
+                cs.append(sigf(xr + Sd * ze, U[:, d + e], th))
         zend = sum(D[rr] * zk[rr] for rr in range(d + 1))
         csub = ca.horzcat(*cs) if cs else ca.SX(0, d)
         return ca.Function("collocation_element", [z0, Zc, th, U, r],
