@@ -218,6 +218,12 @@ def main(argv=None):
             base = None if args.no_scipy else scipy_baseline(pb)
             report("seat design: 6 variables, 3 cm bump at 10 m/s via the half-car", o, base,
                    short="seat")
+            # a finer grid: its optimum, verified with the exact model, is closer to the
+            # exact problem's (lower verified index), at more cost per iteration
+            N3 = 36 if args.quick else 60
+            o = ocp(pb, Collocation(intervals=N3), opts)
+            o["label"] = f"Collocation(intervals={N3}, degree=3), nonlinear passenger"
+            report("seat design, finer grid (60 elements)", o, base, short="seat N=60")
             # a cheaper grid: Radau degree 2 (the KKT factorization, which dominates IPOPT's
             # time, costs ~ intervals * (degree + 1)^3 state blocks of 83), judged by the
             # verified index against the same baseline

@@ -60,7 +60,11 @@ Design decisions (and why)
 * **Collocation layout.** Radau IIA, node variables kept with explicit continuity
   (eliminating them gave the same NLP but IPOPT needed > 100 instead of 12-20 iterations on
   the seat problem). MUMPS with METIS ordering and scaling option 8: IPOPT's defaults
-  were 10x slower per iteration on these KKT systems (measured).
+  were 10x slower per iteration on these KKT systems (measured); no permuting scaling
+  (symbolic analysis 0.27 instead of 1.9 s on the seat design). IPOPT's adaptive
+  barrier update with its quality-function oracle; Mehrotra's probing
+  (``IpoptOptions(mu_oracle='probing')``) saved 10-50 % of the iterations on most
+  degree-3 grids but took 4-5x more on degree 2 (measured, see :class:`IpoptOptions`).
 * **Constraints.** Path constraints hold on the transcription's grid; the exact
   re-simulation may differ by its discretization error, so :func:`solve` moves a
   violated bound inside the NLP by the verified violation and restarts (back-off),

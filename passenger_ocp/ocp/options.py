@@ -15,7 +15,7 @@ SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 _LINEAR_SOLVERS = ("mumps", "ma27", "ma57", "ma77", "ma86", "ma97", "pardiso", "spral")
 _HESSIANS = ("exact", "limited-memory")
 _MU = ("monotone", "adaptive")
-_MU_ORACLES = ("probing", "quality-function", "loqo")
+_MU_ORACLES = ("quality-function", "probing", "loqo")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -43,15 +43,24 @@ class IpoptOptions:
         Exact Hessian of the Lagrangian from CasADi's AD (default) or L-BFGS.
     mu_strategy : {'monotone', 'adaptive'}
         Barrier-parameter update (default ``'adaptive'``).
-    mu_oracle : {'probing', 'quality-function', 'loqo'}
-        How the adaptive strategy picks the barrier parameter (default ``'probing'``,
-        Mehrotra's probing heuristic; IPOPT's own default is ``'quality-function'``).
-        Measured on the default seat design: 18 iterations and 24.0 s with probing, 23
-        and 28.9 s with the quality function, 37 and 36.9 s with LOQO (same optimum);
-        suspension design: 46 iterations and 44.4 s against 55 and 53.3 s.
+    mu_oracle : {'quality-function', 'probing', 'loqo'}
+        How the adaptive strategy picks the barrier parameter (default
+        ``'quality-function'``, IPOPT's; ``'probing'`` is Mehrotra's heuristic). Neither
+        wins everywhere (iterations to the same optimum, measured): seat design, Radau
+        degree 3 on 40 / 50 / 60 elements 39 / 23 / 25 with the quality function, 20 / 18
+        / 31 with probing; suspension design 55 against 46; but seat design at degree 2
+        (40 and 50 elements) 30 against 136 and 151. LOQO took 37 on the seat design.
     mu_init : float
         Initial barrier parameter (default 1e-2: the initial guess is a simulation,
         i.e. feasible for the dynamics).
+    neg_curv_test_tol : float
+        IPOPT's inertia-free curvature test (Chiang and Zavala): with a value > 0 a wrong
+        inertia of the KKT matrix is ignored when the step has positive curvature, instead
+        of refactorizing with a larger Hessian regularization (default 1e-11, in the
+        range IPOPT's documentation recommends; 0 = IPOPT's inertia correction). Measured:
+        seat design (50 elements, degree 3) 12 iterations and 13.8 s instead of 23 and
+        25.3 s, degree 2 on 40 elements 24 and 13.7 s instead of 30 and ~27 s, suspension
+        design 51 and 48.6 s instead of 55 and 53.3 s, at the same optima.
     max_wall_time : float
         Wall-clock limit in s (default 1e20: none).
     mumps_scaling : int
@@ -87,8 +96,9 @@ class IpoptOptions:
     linear_solver: str = "mumps"
     hessian_approximation: str = "exact"
     mu_strategy: str = "adaptive"
-    mu_oracle: str = "probing"
+    mu_oracle: str = "quality-function"
     mu_init: float = 1e-2
+    neg_curv_test_tol: float = 1e-11
     max_wall_time: float = 1e20
     mumps_scaling: int = 8
     mumps_pivot_order: int = 5
@@ -124,11 +134,11 @@ class IpoptOptions:
         if self.mu_oracle not in _MU_ORACLES:
             raise ParameterError(f"IpoptOptions.mu_oracle must be one of {_MU_ORACLES}, "
                                  f"got {self.mu_oracle!r}")
-        v = self.bound_relax_factor
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
-                or v < 0:
-            raise ParameterError(f"IpoptOptions.bound_relax_factor must be a number >= 0, "
-                                 f"got {v!r}")
+        for name in ("bound_relax_factor", "neg_curv_test_tol"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
+                    or v < 0:
+                raise ParameterError(f"IpoptOptions.{name} must be a number >= 0, got {v!r}")
         extra = self.extra
         if isinstance(extra, dict):
             extra = tuple(extra.items())
@@ -161,6 +171,7 @@ class IpoptOptions:
             "mu_init": self.mu_init,
             "max_wall_time": self.max_wall_time,
             "bound_relax_factor": float(self.bound_relax_factor),
+            "neg_curv_test_tol": float(self.neg_curv_test_tol),
             "sb": "yes",
         }
         if self.linear_solver == "mumps":

@@ -700,15 +700,17 @@ class _Builder:
             Jg = sum(float(Fc(zsim[:, node_col[k]], zsim[:, col_cols[k]], theta0, Ucol[k].T,
                               r0)[2]) for k in range(N))
         Z = ca.MX.sym(f"z_{sc.name}", nx, npts)
-        Znode = ca.horzcat(*[Z[:, i] for i in node_col])
-        Zcol = ca.horzcat(*[Z[:, c] for cols in col_cols for c in cols])
+        # one slicing node each (a horzcat of per-column slices made the MX graph, and
+        # IPOPT's derivative generation in nlpsol, slower)
+        Znode = Z[:, node_col]
+        Zcol = Z[:, [c for cols in col_cols for c in cols]]
         Fm = Fc.map(N, tr.parallelization, 2) if tr.parallelization == "thread" else Fc.map(N)
         Udata = ca.DM(np.concatenate([Ucol[k].T for k in range(N)], axis=1))
         resid, zend, Jk, ccol, Ek = Fm(Znode, Zcol, theta, Udata, r_obj)
         self._residuals = ca.vec(Ek) / math.sqrt(T)
         g = [ca.vec(Z[:, 0] - (plant.initial_state(x_eq, sc) - ca.DM(x_ref)) / ca.DM(S)),
              ca.vec(resid)]
-        Zend_next = ca.horzcat(*[Z[:, c] for c in end_col])
+        Zend_next = Z[:, end_col]
         g.append(ca.vec(Zend_next - zend))
         lb = [0.0] * (nx + nx * d * N + nx * N)
         ub = list(lb)
