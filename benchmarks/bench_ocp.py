@@ -218,6 +218,15 @@ def main(argv=None):
             base = None if args.no_scipy else scipy_baseline(pb)
             report("seat design: 6 variables, 3 cm bump at 10 m/s via the half-car", o, base,
                    short="seat")
+            # the two opt-in IPOPT settings that are faster on this grid (IpoptOptions
+            # docs: each reaches a worse local optimum or many more iterations elsewhere)
+            for label, short, variant in (
+                    ("mu_oracle='probing'", "seat probing", opts.replace(mu_oracle="probing")),
+                    ("neg_curv_test_tol=1e-11", "seat neg_curv",
+                     opts.replace(neg_curv_test_tol=1e-11))):
+                o = ocp(pb, Collocation(intervals=N), variant)
+                o["label"] = f"Collocation(intervals={N}, degree=3), IpoptOptions({label})"
+                report(f"seat design, IpoptOptions({label})", o, base, short=short)
             # a finer grid: its optimum, verified with the exact model, is closer to the
             # exact problem's (lower verified index), at more cost per iteration
             N3 = 36 if args.quick else 60

@@ -65,6 +65,10 @@ Design decisions (and why)
   barrier update with its quality-function oracle; Mehrotra's probing
   (``IpoptOptions(mu_oracle='probing')``) saved 10-50 % of the iterations on most
   degree-3 grids but took 4-5x more on degree 2 (measured, see :class:`IpoptOptions`).
+  IPOPT's inertia correction is kept: its inertia-free curvature test
+  (``neg_curv_test_tol``) halved the seat design's time on one grid but ended in a 23 %
+  worse local optimum on three of five (measured). The seat problem has several local
+  optima; the defaults were chosen on which one they reach, not only on speed.
 * **Constraints.** Path constraints hold on the transcription's grid; the exact
   re-simulation may differ by its discretization error, so :func:`solve` moves a
   violated bound inside the NLP by the verified violation and restarts (back-off),

@@ -54,13 +54,16 @@ class IpoptOptions:
         Initial barrier parameter (default 1e-2: the initial guess is a simulation,
         i.e. feasible for the dynamics).
     neg_curv_test_tol : float
-        IPOPT's inertia-free curvature test (Chiang and Zavala): with a value > 0 a wrong
-        inertia of the KKT matrix is ignored when the step has positive curvature, instead
-        of refactorizing with a larger Hessian regularization (default 1e-11, in the
-        range IPOPT's documentation recommends; 0 = IPOPT's inertia correction). Measured:
-        seat design (50 elements, degree 3) 12 iterations and 13.8 s instead of 23 and
-        25.3 s, degree 2 on 40 elements 24 and 13.7 s instead of 30 and ~27 s, suspension
-        design 51 and 48.6 s instead of 55 and 53.3 s, at the same optima.
+        IPOPT's inertia-free curvature test (Chiang and Zavala; IPOPT recommends 1e-12 to
+        1e-11 when used): with a value > 0 a wrong inertia of the KKT matrix is ignored
+        when the step has positive curvature, instead of refactorizing with a larger
+        Hessian regularization. Default 0: IPOPT's inertia correction. Measured on the
+        seat design (Radau degree 3): with 1e-11 the solve is up to 2x faster (50
+        elements: 12 instead of 23 iterations, 13.8 s instead of 25.3 s, same optimum),
+        but on 40, 45 and 60 elements it converged to another local optimum, 23 % worse
+        (thoracic backrest at its upper bounds; verified index 1.60e-3 instead of
+        1.303e-3), where the inertia correction found the better one on all five grids
+        tried. Suspension design: 51 instead of 55 iterations, same optimum.
     max_wall_time : float
         Wall-clock limit in s (default 1e20: none).
     mumps_scaling : int
@@ -98,7 +101,7 @@ class IpoptOptions:
     mu_strategy: str = "adaptive"
     mu_oracle: str = "quality-function"
     mu_init: float = 1e-2
-    neg_curv_test_tol: float = 1e-11
+    neg_curv_test_tol: float = 0.0
     max_wall_time: float = 1e20
     mumps_scaling: int = 8
     mumps_pivot_order: int = 5
