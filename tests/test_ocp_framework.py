@@ -230,6 +230,8 @@ def test_bad_signals_and_options(plant):
         IpoptOptions(mu_oracle="mehrotra")
     with pytest.raises(ParameterError, match="mumps_permuting_scaling"):
         IpoptOptions(mumps_permuting_scaling=0.5)
+    with pytest.raises(ParameterError, match="perturb_inc_fact must be a number > 1, got 1"):
+        IpoptOptions(perturb_inc_fact=1)
     with pytest.raises(ParameterError, match="neg_curv_test_tol.*-1e-08"):
         IpoptOptions(neg_curv_test_tol=-1e-8)
     assert IpoptOptions(neg_curv_test_tol=0).to_casadi()["ipopt.neg_curv_test_tol"] == 0.0

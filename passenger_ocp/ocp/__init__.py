@@ -65,6 +65,8 @@ Design decisions (and why)
   barrier update with its quality-function oracle; Mehrotra's probing
   (``IpoptOptions(mu_oracle='probing')``) saved 10-50 % of the iterations on most
   degree-3 grids but took 4-5x more on degree 2 (measured, see :class:`IpoptOptions`).
+  The inertia correction raises the Hessian regularization by 3x per trial instead of
+  IPOPT's 8x (never more iterations, up to 2x fewer on the seat design, measured).
   IPOPT's inertia correction is kept: its inertia-free curvature test
   (``neg_curv_test_tol``) halved the seat design's time on one grid but ended in a 23 %
   worse local optimum on three of five (measured). The seat problem has several local

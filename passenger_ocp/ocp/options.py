@@ -53,6 +53,13 @@ class IpoptOptions:
     mu_init : float
         Initial barrier parameter (default 1e-2: the initial guess is a simulation,
         i.e. feasible for the dynamics).
+    perturb_inc_fact : float
+        Factor by which IPOPT raises the Hessian regularization while the KKT matrix has
+        the wrong inertia (default 3; IPOPT's own is 8). A smaller factor stops at a
+        smaller sufficient regularization, so the step stays closer to Newton's. Measured
+        (iterations to the same optimum, 3 vs 8): seat design, Radau degree 3 on 40 / 45
+        / 50 / 55 / 60 elements 19 / 18 / 17 / 21 / 25 vs 39 / 24 / 23 / 21 / 25; degree
+        2 on 40 elements 19 vs 30; suspension design 47 vs 55; never more.
     neg_curv_test_tol : float
         IPOPT's inertia-free curvature test (Chiang and Zavala; IPOPT recommends 1e-12 to
         1e-11 when used): with a value > 0 a wrong inertia of the KKT matrix is ignored
@@ -101,6 +108,7 @@ class IpoptOptions:
     mu_strategy: str = "adaptive"
     mu_oracle: str = "quality-function"
     mu_init: float = 1e-2
+    perturb_inc_fact: float = 3.0
     neg_curv_test_tol: float = 0.0
     max_wall_time: float = 1e20
     mumps_scaling: int = 8
@@ -137,6 +145,11 @@ class IpoptOptions:
         if self.mu_oracle not in _MU_ORACLES:
             raise ParameterError(f"IpoptOptions.mu_oracle must be one of {_MU_ORACLES}, "
                                  f"got {self.mu_oracle!r}")
+        v = self.perturb_inc_fact
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
+                or v <= 1:
+            raise ParameterError(f"IpoptOptions.perturb_inc_fact must be a number > 1, "
+                                 f"got {v!r}")
         for name in ("bound_relax_factor", "neg_curv_test_tol"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
@@ -175,6 +188,7 @@ class IpoptOptions:
             "max_wall_time": self.max_wall_time,
             "bound_relax_factor": float(self.bound_relax_factor),
             "neg_curv_test_tol": float(self.neg_curv_test_tol),
+            "perturb_inc_fact": float(self.perturb_inc_fact),
             "sb": "yes",
         }
         if self.linear_solver == "mumps":
