@@ -46,7 +46,8 @@ class IpoptOptions:
     mu_oracle : {'quality-function', 'probing', 'loqo'}
         How the adaptive strategy picks the barrier parameter (default
         ``'quality-function'``, IPOPT's; ``'probing'`` is Mehrotra's heuristic). Neither
-        wins everywhere (iterations to the same optimum, measured): seat design, Radau
+        wins everywhere (iterations to the same optimum, measured with
+        ``perturb_inc_fact`` 8): seat design, Radau
         degree 3 on 40 / 50 / 60 elements 39 / 23 / 25 with the quality function, 20 / 18
         / 31 with probing; suspension design 55 against 46; but seat design at degree 2
         (40 and 50 elements) 30 against 136 and 151. LOQO took 37 on the seat design.
@@ -65,7 +66,8 @@ class IpoptOptions:
         1e-11 when used): with a value > 0 a wrong inertia of the KKT matrix is ignored
         when the step has positive curvature, instead of refactorizing with a larger
         Hessian regularization. Default 0: IPOPT's inertia correction. Measured on the
-        seat design (Radau degree 3): with 1e-11 the solve is up to 2x faster (50
+        seat design (Radau degree 3, ``perturb_inc_fact`` 8): with 1e-11 the solve is up
+        to 2x faster (50
         elements: 12 instead of 23 iterations, 13.8 s instead of 25.3 s, same optimum),
         but on 40, 45 and 60 elements it converged to another local optimum, 23 % worse
         (thoracic backrest at its upper bounds; verified index 1.60e-3 instead of
