@@ -167,14 +167,22 @@ def _refinement_points(tau, k):
                      for j in range(len(tau) - 1) for i in range(1, k + 1)])
 
 
+def _lagrange_polynomials(tau):
+    """The Lagrange polynomials (``numpy.poly1d``) of the element's nodes ``tau``."""
+    polys = []
+    for j in range(len(tau)):
+        pl = np.poly1d([1.0])
+        for r in range(len(tau)):
+            if r != j:
+                pl *= np.poly1d([1.0, -tau[r]]) / (tau[j] - tau[r])
+        polys.append(pl)
+    return polys
+
+
 def _lagrange_basis(tau, points):
     """``L[r, e]``: the Lagrange polynomial of node ``r`` of ``tau`` at ``points[e]``."""
-    L = np.ones((len(tau), len(points)))
-    for r in range(len(tau)):
-        for q in range(len(tau)):
-            if q != r:
-                L[r] *= (np.asarray(points) - tau[q]) / (tau[r] - tau[q])
-    return L
+    return np.array([pl(np.asarray(points, dtype=float)) for pl in _lagrange_polynomials(tau)]
+                    ).reshape(len(tau), len(points))
 
 
 def _collocation_coefficients(d, scheme):
@@ -182,11 +190,7 @@ def _collocation_coefficients(d, scheme):
     C = np.zeros((d + 1, d + 1))
     D = np.zeros(d + 1)
     B = np.zeros(d + 1)
-    for j in range(d + 1):
-        pl = np.poly1d([1.0])
-        for r in range(d + 1):
-            if r != j:
-                pl *= np.poly1d([1.0, -tau[r]]) / (tau[j] - tau[r])
+    for j, pl in enumerate(_lagrange_polynomials(tau)):
         D[j] = pl(1.0)
         dp = np.polyder(pl)
         for r in range(d + 1):
