@@ -19,13 +19,17 @@
   needs ``slycot``) on the generalized plant (:func:`generalized_plant`);
 * :mod:`~passenger_ocp.control.simulation` -- the controller on the exact nonlinear
   vehicle + passenger over a road, with saturation and sensor noise
-  (:func:`simulate_closed_loop`).
+  (:func:`simulate_closed_loop`);
+* :mod:`~passenger_ocp.control.codegen` -- dependency-free C code of controllers and
+  models with a test harness (:func:`export_c`, :func:`compile_harness`).
 
 Walk-through: ``docs/control.md``.
 """
 
 from ridecore.actuators import ActuatorLimits
 
+from .codegen import (CExport, compile_harness, controller_function, export_c,
+                      model_functions, run_harness)
 from .controller import Controller, closed_loop, h2_norm, state_projection
 from .lqr import lqr
 from .plant import ControlPlant, control_plant, plant_inputs, plant_outputs
@@ -58,4 +62,10 @@ __all__ = [
     "h2_synthesis",
     "ClosedLoopRun",
     "simulate_closed_loop",
+    "CExport",
+    "controller_function",
+    "model_functions",
+    "export_c",
+    "compile_harness",
+    "run_harness",
 ]
