@@ -36,6 +36,7 @@ nav:
       - Fidelity and identification: fidelity.md
       - Linear analysis: linear.md
       - Control design: control.md
+      - Optimal-control design: ocp.md
       - Parameter studies: studies.md
       - Speed profiles: ocp_speed.md
       - Command line: cli.md

@@ -263,3 +263,26 @@ def test_compiled_dynamics_same_optimum(shot, plant, tmp_path, monkeypatch):
     assert r.objective["optimal_verified"] == pytest.approx(ref.objective["optimal_verified"],
                                                             rel=1e-10)
     assert any(p.suffix == ".so" for p in tmp_path.iterdir())
+
+
+def test_compiled_auto_rule(plant, monkeypatch):
+    # 'auto' compiles the passenger plants (83+ states) when a C compiler exists, never the
+    # small ODE plants; a bool is taken as given; anything else is a clear error
+    from passenger_ocp import compiled as comp
+    from passenger_ocp.ocp import PassengerPlant
+    from passenger_ocp.ocp.shooting import AUTO_COMPILE_MIN_STATES
+
+    passenger = PassengerPlant()
+    assert plant.nx < AUTO_COMPILE_MIN_STATES <= passenger.nx
+    auto = SingleShooting()
+    assert auto.compiled == "auto"
+    assert auto.compiles(plant) is False
+    assert auto.compiles(passenger) is (comp.compiler() is not None)
+    monkeypatch.setattr(comp, "compiler", lambda: None)
+    assert auto.compiles(passenger) is False
+    assert SingleShooting(compiled=True).compiles(plant) is True
+    assert SingleShooting(compiled=False).compiles(passenger) is False
+    with pytest.raises(ParameterError, match="'yes'"):
+        SingleShooting(compiled="yes")
+    with pytest.raises(ParameterError, match="compiled"):
+        SingleShooting(compiled=1)

@@ -68,9 +68,17 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
-from scipy import signal as _sig
 
 from ..errors import InputShapeError, ParameterError, SignalError
+
+
+def _scipy_signal():
+    """``scipy.signal``, imported on first use: it is slow to import, and the design
+    problems need only the filters' state-space forms."""
+    import scipy.signal
+
+    return scipy.signal
+
 
 __all__ = [
     "WEIGHTING_NAMES",
@@ -572,7 +580,7 @@ def _sos_cached(params, fs, prewarp, high_pass, low_pass):
             fs_eff = math.pi * fw / math.tan(math.pi * fw / fs)
         else:
             fs_eff = fs
-        bz, az = _sig.bilinear(np.asarray(b, float), np.asarray(a, float), fs=fs_eff)
+        bz, az = _scipy_signal().bilinear(np.asarray(b, float), np.asarray(a, float), fs=fs_eff)
         bz = np.concatenate([np.zeros(3 - bz.size), bz]) if bz.size < 3 else bz
         if i == 0:
             bz = bz * params.gain
@@ -618,7 +626,7 @@ _FIR_CUTOFF = 0.75  # fraction of the original Nyquist frequency
 
 @functools.lru_cache(maxsize=64)
 def _interpolation_fir(factor):
-    h = _sig.firwin(_FIR_TAPS_PER_FACTOR * factor + 1, _FIR_CUTOFF / factor,
+    h = _scipy_signal().firwin(_FIR_TAPS_PER_FACTOR * factor + 1, _FIR_CUTOFF / factor,
                     window=("kaiser", _FIR_KAISER_BETA))
     return h
 
@@ -638,10 +646,10 @@ def _lowest_frequency(params, high_pass, low_pass):
 def _chain_error(params, fs, factor, high_pass, low_pass, grid, w_ref, scale):
     fsi = factor * fs
     sos = _sos(params, fsi, True, high_pass, low_pass)
-    _, hd = _sig.sosfreqz(sos, worN=grid, fs=fsi)
+    _, hd = _scipy_signal().sosfreqz(sos, worN=grid, fs=fsi)
     if factor > 1:
         h = _interpolation_fir(factor)
-        _, hf = _sig.freqz(h, worN=grid, fs=fsi)
+        _, hf = _scipy_signal().freqz(h, worN=grid, fs=fsi)
         hd = hd * hf * np.exp(1j * _TWO_PI * grid * ((h.size - 1) // 2) / fsi)
     return float(np.max(np.abs(hd - w_ref) / scale))
 
@@ -748,7 +756,7 @@ def weight_signal(a, fs, name, *, method="oversampled", axis=-1, high_pass=True,
         raise ParameterError(f"unknown filter method {method!r}; valid: "
                              f"{', '.join(_FILTER_METHODS)}")
     if method == "bilinear":
-        return _sig.sosfilt(_sos(params, fs, True, high_pass, low_pass), x, axis=axis)
+        return _scipy_signal().sosfilt(_sos(params, fs, True, high_pass, low_pass), x, axis=axis)
     factor, err = _oversampling(params, fs, high_pass, low_pass)
     if err > _ACCURACY_TOL:
         warnings.warn(f"weighting {params.name} at fs = {fs:g} Hz: the oversampled filter "
@@ -756,9 +764,10 @@ def weight_signal(a, fs, name, *, method="oversampled", axis=-1, high_pass=True,
                       f"{_ACCURACY_TOL:.1%})", RuntimeWarning, stacklevel=2)
     sos = _sos(params, factor * fs, True, high_pass, low_pass)
     if factor == 1:
-        return _sig.sosfilt(sos, x, axis=axis)
-    up = _sig.resample_poly(x, factor, 1, axis=axis, window=_interpolation_fir(factor).copy())
-    y = _sig.sosfilt(sos, up, axis=axis)
+        return _scipy_signal().sosfilt(sos, x, axis=axis)
+    up = _scipy_signal().resample_poly(x, factor, 1, axis=axis,
+                                      window=_interpolation_fir(factor).copy())
+    y = _scipy_signal().sosfilt(sos, up, axis=axis)
     idx = [slice(None)] * y.ndim
     idx[axis] = slice(None, None, factor)
     return np.ascontiguousarray(y[tuple(idx)])
@@ -854,7 +863,7 @@ def running_rms(a_w, fs, *, integration_time=1.0, method="linear"):
         ms = (c - lagged) / n
     else:
         alpha = math.exp(-1.0 / (tau * fs))
-        ms = _sig.lfilter([1.0 - alpha], [1.0, -alpha], sq, axis=-1)
+        ms = _scipy_signal().lfilter([1.0 - alpha], [1.0, -alpha], sq, axis=-1)
     return np.sqrt(np.maximum(ms, 0.0))
 
 

@@ -33,10 +33,14 @@ from ._checks import choice, flag, int_at_least
 from .transcription import (ScenarioBlock, ScenarioNLP, TimeDomainTranscription,
                             TranscribedProblem, design_block, input_expression)
 
-__all__ = ["SingleShooting", "ShootingProblem", "SensitivityCache"]
+__all__ = ["SingleShooting", "ShootingProblem", "SensitivityCache", "AUTO_COMPILE_MIN_STATES"]
 
 _HESSIANS = ("limited-memory", "exact")
 _EQUILIBRIA = ("rootfinder", "equations")
+
+#: Smallest plant state dimension for which ``compiled='auto'`` compiles (the passenger
+#: plants have 83 states and more; small ODE plants do not pay back the compile time).
+AUTO_COMPILE_MIN_STATES = 20
 
 #: Default largest CVODES step of the NLP's integrations, in samples of the scenario.
 MAX_STEP_SAMPLES = 10
@@ -270,11 +274,14 @@ class SingleShooting(TimeDomainTranscription):
     second_order_correction : bool
         CasADi's second-order correction in the Newton matrix of the sensitivity system
         (default False: the nominal Newton matrix serves every direction).
-    compiled : bool
+    compiled : bool or 'auto'
         Evaluate the NLP's dynamics and the objective's integrand, and their Jacobians,
         as C code compiled with the system C compiler (:mod:`passenger_ocp.compiled`,
-        cached on disk: only the first use on a machine compiles); default False.
-        Without a compiler: a warning, and CasADi's virtual machine.
+        cached on disk: only the first use on a machine compiles). True: compile
+        (without a compiler: a warning, and CasADi's virtual machine); False: CasADi's
+        virtual machine; ``'auto'`` (default): compile when a C compiler is found and the
+        plant has at least :data:`AUTO_COMPILE_MIN_STATES` states, silently use the
+        virtual machine otherwise. The optimum does not depend on the choice.
     acceptable_iter : int
         IPOPT stops after this many consecutive iterations within its acceptable
         tolerance (``IpoptOptions.acceptable_tol``; default 3, at most
@@ -298,7 +305,7 @@ class SingleShooting(TimeDomainTranscription):
     atol: float = 1e-8
     max_step: float | None = None
     second_order_correction: bool = False
-    compiled: bool = False
+    compiled: bool | str = "auto"
     acceptable_iter: int = 3
 
     def __post_init__(self):
@@ -313,10 +320,33 @@ class SingleShooting(TimeDomainTranscription):
                     or not 0 < v < 1:
                 raise ParameterError(f"{n} must be a tolerance in (0, 1), got {v!r}")
         flag("second_order_correction", self.second_order_correction)
-        flag("compiled", self.compiled)
+        if self.compiled != "auto":
+            if isinstance(self.compiled, str):
+                raise ParameterError(f"compiled must be True, False or 'auto', got "
+                                     f"{self.compiled!r}")
+            flag("compiled", self.compiled)
         int_at_least("acceptable_iter", self.acceptable_iter, 1)
 
     transcribed_class = ShootingProblem
+
+    def compiles(self, plant):
+        """Whether the NLP's functions are compiled for ``plant`` (see ``compiled``).
+
+        Parameters
+        ----------
+        plant : Plant
+
+        Returns
+        -------
+        bool
+            ``compiled`` itself when it is a bool; for ``'auto'``, whether ``plant`` has
+            at least :data:`AUTO_COMPILE_MIN_STATES` states and a C compiler is found.
+        """
+        if self.compiled != "auto":
+            return self.compiled
+        from ..compiled import compiler
+
+        return plant.nx >= AUTO_COMPILE_MIN_STATES and compiler() is not None
 
     # ---- the interface ------------------------------------------------------------------
     def solver_options(self, options):
@@ -380,7 +410,7 @@ class SingleShooting(TimeDomainTranscription):
         nr = ctx.r_obj.numel()
         times = self.output_times(sc)
         rhs, opts = ctx.rhs, self.integrator_options(sc)
-        if self.compiled:
+        if self.compiles(plant):
             from ..compiled import compiled_or_none
 
             crhs, cLf = compiled_or_none(rhs, stacklevel=3), compiled_or_none(Lf, stacklevel=3)
