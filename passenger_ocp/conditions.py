@@ -33,7 +33,7 @@ import math
 
 from .errors import ParameterError
 from .names import BACKREST_CONTACTS
-from .parameters import PassengerParameters, resolve_passenger
+from .parameters import resolve_passenger
 from .postural import PosturalControl
 from .validation import MAX_RECLINE_RAD
 

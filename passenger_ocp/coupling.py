@@ -42,7 +42,6 @@ own, ``passenger_<name>``, after the vehicle's inputs; the vehicle's actuator in
 
 from __future__ import annotations
 
-import math
 import time
 
 import casadi as ca

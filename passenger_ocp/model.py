@@ -30,8 +30,8 @@ from ridecore.actuators import ActuatorLimits, ActuatorSet
 from ridecore.model import DynamicModel, EquilibriumPoint
 from ridecore.response import TimeResponse
 
-from .errors import (EquilibriumError, InputShapeError, ModelValidityWarning, ParameterError,
-                     SignalError, SolverError)
+from .errors import (EquilibriumError, InputShapeError, ModelValidityWarning, SignalError,
+                     SolverError)
 from .names import (BACKREST_BODY, BACKREST_CONTACTS, BODIES, CONTACTS, DIRECTIONS,
                     INPUT_UNITS, JOINT_BODIES, JOINTS, MUSCLE_BODY, MUSCLES, OUTPUT_UNITS,
                     STATE_UNITS, input_names, output_names, state_names)
@@ -338,7 +338,6 @@ class PassengerModel(DynamicModel):
     @property
     def units(self):
         """``{name: unit}`` of every state, input, output and parameter of this model."""
-        from .names import INPUT_UNITS, OUTPUT_UNITS, STATE_UNITS
         from .parameters import PassengerParameters
 
         u = {**STATE_UNITS, **INPUT_UNITS, **OUTPUT_UNITS}

@@ -31,7 +31,7 @@ import numpy as np
 
 from .errors import InputShapeError, ParameterError, SignalError
 
-__all__ = ["DynamicModel", "EquilibriumPoint", "finite_number"]
+__all__ = ["DynamicModel", "EquilibriumPoint", "NamedSizes", "finite_number"]
 
 
 class EquilibriumPoint:
@@ -89,7 +89,27 @@ def _index(names, name, kind, aliases=None):
         raise SignalError(f"unknown {kind} {name!r}; valid {kind}s: {', '.join(names)}") from None
 
 
-class DynamicModel:
+class NamedSizes:
+    """``nx``, ``nu`` and ``np`` from the name tuples ``state_names``, ``input_names`` and
+    ``p_names`` (shared by the models and the optimal-control plants)."""
+
+    @property
+    def nx(self):
+        """Number of states."""
+        return len(self.state_names)
+
+    @property
+    def nu(self):
+        """Number of inputs."""
+        return len(self.input_names)
+
+    @property
+    def np(self):
+        """Number of parameters."""
+        return len(self.p_names)
+
+
+class DynamicModel(NamedSizes):
     """Base class of the CasADi models (see the module docstring for the protocol)."""
 
     name = "model"
@@ -104,24 +124,9 @@ class DynamicModel:
 
     # ---- sizes and names ------------------------------------------------------------
     @property
-    def nx(self):
-        """Number of states."""
-        return len(self.state_names)
-
-    @property
-    def nu(self):
-        """Number of inputs."""
-        return len(self.input_names)
-
-    @property
     def ny(self):
         """Number of outputs."""
         return len(self.output_names)
-
-    @property
-    def np(self):
-        """Number of parameters."""
-        return len(self.p_names)
 
     def state_index(self, name):
         """Index of state ``name`` in ``x`` (SignalError lists the valid names)."""

@@ -23,11 +23,11 @@ e.g. by the tests' single-DOF seat).
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import casadi as ca
 import numpy as np
 
+from ridecore.model import NamedSizes
 from ridecore.response import TimeResponse
 from ridecore.signals import unique_aliases
 
@@ -69,7 +69,7 @@ class EquilibriumBlock:
     description: str = ""
 
 
-class Plant:
+class Plant(NamedSizes):
     """Base class of the plants (see the module docstring for the interface)."""
 
     name = "plant"
@@ -77,21 +77,6 @@ class Plant:
     input_names: tuple = ()
     p_names: tuple = ()
     p_nominal: np.ndarray = np.zeros(0)
-
-    @property
-    def nx(self):
-        """Number of states."""
-        return len(self.state_names)
-
-    @property
-    def nu(self):
-        """Number of inputs."""
-        return len(self.input_names)
-
-    @property
-    def np(self):
-        """Number of parameters."""
-        return len(self.p_names)
 
     # ---- names ---------------------------------------------------------------------------
     def resolve_parameter(self, name):

@@ -597,7 +597,6 @@ def default_checkpoint_dir(study, *, root=None):
 
 def _check_output(output):
     """Output-path problems, detected before the first case (ParameterError)."""
-    from .._cliutil import prepare_output_dir
 
     output = Path(output)
     try:
