@@ -62,11 +62,13 @@ def test_study_command_without_the_extra_says_what_to_install(tmp_path):
     assert "Traceback" not in proc.stderr
 
 
-def test_project_metadata_has_urls_and_the_studies_extra():
+def test_project_metadata_and_the_studies_extra():
+    # no invented addresses: the project has no public host yet, so no Project-URLs
     import tomllib
 
     meta = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
-    assert {"Homepage", "Source", "Issues"} <= set(meta["urls"])
+    assert "urls" not in meta
+    assert meta["readme"] == "README.md" and meta["license"] == {"text": "BSD-3-Clause"}
     deps = " ".join(meta["dependencies"])
     for name in ("dask", "distributed", "xarray", "h5netcdf", "h5py"):
         assert name not in deps
