@@ -135,7 +135,10 @@ class ValidityThresholds:
         if unknown:
             raise ParameterError(f"[{where}] unknown key(s) {', '.join(map(repr, unknown))}; "
                                  f"valid keys: {', '.join(cls.field_names())}")
-        return cls(**dict(values))
+        try:
+            return cls(**dict(values))
+        except ParameterError as err:
+            raise ParameterError(f"[{where}] {err}") from None
 
 
 @dataclasses.dataclass(frozen=True)

@@ -177,6 +177,9 @@ def test_bad_thresholds_and_responses_are_named():
         ValidityThresholds.from_mapping({"max_rotation": 30.0})
     with pytest.raises(ParameterError, match="must be a table"):
         ValidityThresholds.from_mapping(5)
+    with pytest.raises(ParameterError, match=r"^\[validity\] validity threshold "
+                                             r"'max_rotation_deg' .* got 'big'"):
+        ValidityThresholds.from_mapping({"max_rotation_deg": "big"})
     assert ValidityThresholds.from_mapping({}) == ValidityThresholds()
     assert dataclasses.replace(ValidityThresholds(), max_pad_unloaded=2).max_pad_unloaded == 2.0
     other = TimeResponse([0.0, 1.0], np.zeros((2, 1)), np.zeros((2, 0)), np.zeros((2, 0)),
