@@ -38,6 +38,7 @@ nav:
       - Control design: control.md
       - Optimal-control design: ocp.md
       - Parameter studies: studies.md
+      - Multi-start and Pareto fronts: design_studies.md
       - Speed profiles: ocp_speed.md
       - Command line: cli.md
   - API reference:

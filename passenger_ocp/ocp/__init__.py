@@ -21,7 +21,7 @@ Modules: :mod:`.problem` and :mod:`.scenarios` (what is designed, over which
 manoeuvres), :mod:`.plants` (the dynamic systems), :mod:`.objectives` (what is
 minimized), :mod:`.transcription`, :mod:`.shooting`, :mod:`.collocation`,
 :mod:`.frequency` (how it becomes an NLP; :mod:`.auto` chooses one), :mod:`.options`
-(IPOPT), :mod:`.solve`, :mod:`.progress`, :mod:`.result`; ready-made problems in
+(IPOPT), :mod:`.solve`, :mod:`.progress`, :mod:`.result`; many starts in :mod:`.multistart`; ready-made problems in
 :mod:`.seat`, :mod:`.suspension`, :mod:`.combined`; speed profiles in :mod:`.speed` and
 :mod:`.profile`; the command line in :mod:`.cli`. The framework, its
 design decisions and their measurements: ``docs/ocp.md`` and ``docs/ocp_speed.md``.
@@ -32,6 +32,8 @@ from .collocation import CollocationGrid
 from .combined import (COMBINED_WEIGHTS, combined_problem, combined_scenarios, design_combined,
                        short_random_road_scenario)
 from .frequency import FrequencyDomain, expected_values, random_road_scenario
+from .multistart import (START_METHODS, LocalOptimum, MultiStartResult, StartRun,
+                         multi_start, solve_many, start_points, with_initial)
 from .objectives import (ComfortObjective, Objective, ObjectiveExpression, ObjectiveValue,
                          QuadraticObjective, TravelTime, WeightedSum)
 from .options import SUCCESS_STATUSES, IpoptOptions
@@ -118,6 +120,15 @@ __all__ = [
     "ScenarioVerification",
     "ConstraintReport",
     "ConstraintReports",
+    # multi-start
+    "multi_start",
+    "MultiStartResult",
+    "LocalOptimum",
+    "StartRun",
+    "start_points",
+    "with_initial",
+    "solve_many",
+    "START_METHODS",
     # speed profiles
     "SpeedProblem",
     "ProfileVerification",

@@ -452,6 +452,11 @@ def _parser(prog, description, *, seat):
                        help="no progress lines (only the summary and errors)")
     noise.add_argument("--verbose", action="store_true",
                        help="also IPOPT's own iteration log and the package's info messages")
+    # multi-start (passenger_ocp.ocp.multistart)
+    ap.add_argument("--starts", type=int, metavar="N",
+                    help="solve from N Sobol starting designs and keep the best verified "
+                         "optimum (summary.json lists every distinct optimum and failure)")
+    ap.add_argument("--seed", type=int, help="seed of the --starts designs (default: 0)")
     return ap
 
 
@@ -594,13 +599,28 @@ def _run(problem, cfg, args, *, signals, label, default_dir):
     print(f"{label}: {len(problem.variables)} design variables "
           f"({', '.join(problem.variable_names)}), {len(problem.scenarios)} scenario(s), "
           f"{len(problem.constraints)} constraint(s); {tr!r}", flush=True)
+    starts = getattr(args, "starts", None)
     try:
-        _console.status("transcribing the problem and setting up IPOPT ...", quiet=args.quiet)
-        res = solve(problem, tr, opts, progress=_console.progress(quiet=args.quiet))
+        if starts is not None:                      # multi-start (ocp.multistart)
+            from .multistart import multi_start
+
+            _console.status(f"multi-start: {starts} starting designs ...", quiet=args.quiet)
+            ms = multi_start(problem, starts, seed=0 if args.seed is None else args.seed,
+                             transcription=tr, options=opts)
+            print(ms.summary(), flush=True)
+            res = ms.best
+        else:
+            _console.status("transcribing the problem and setting up IPOPT ...",
+                            quiet=args.quiet)
+            res = solve(problem, tr, opts, progress=_console.progress(quiet=args.quiet))
     except SolverError as err:
         return _fail(err, out, {"last_parameters": (err.last_iterate or {}).get("parameters")
                                 if isinstance(err.last_iterate, dict) else None})
     summary = res.to_dict()
+    if starts is not None:
+        summary["multi_start"] = {k: v for k, v in ms.to_dict().items() if k != "optima"}
+        summary["multi_start"]["optima"] = [{k: v for k, v in o.items() if k != "result"}
+                                            for o in ms.to_dict()["optima"]]
     summary["scenarios"] = [{"name": s.name, "description": s.description,
                              "duration": s.duration, "weight": s.weight}
                             for s in problem.scenarios]
