@@ -92,21 +92,21 @@ class ActuatorLimits:
             object.__setattr__(self, f.name, float(v))
 
     @property
-    def time_constant(self):
+    def time_constant(self) -> float | None:
         """``1 / (2 pi f_bw)`` (s), or None without a bandwidth."""
         return None if self.bandwidth is None else 1.0 / (2.0 * math.pi * self.bandwidth)
 
-    def replace(self, **changes):
+    def replace(self, **changes: float | None) -> ActuatorLimits:
         """A copy with some limits changed (validated)."""
         return dataclasses.replace(self, **changes)
 
 
-def saturate(u, limit, width=0.0):
+def saturate(u: ca.SX, limit: ca.SX | float, width: float = 0.0) -> ca.SX:
     """``u`` clipped to ``[-limit, limit]`` (CasADi expression).
 
     Parameters
     ----------
-    u, limit : casadi expression
+    u, limit : casadi expression (``limit`` may be a float)
         Value and limit (``limit > 0``).
     width : float
         ``0``: exact clip. ``> 0``: the corners are blended over ``+-width * limit`` with a
@@ -146,7 +146,8 @@ class ActuatorSet:
         (the message names the value and lists the valid names).
     """
 
-    def __init__(self, actuators, allowed: Mapping, owner: str):
+    def __init__(self, actuators: Sequence[str] | Mapping[str, ActuatorLimits | None] | None,
+                 allowed: Mapping[str, ActuatorLimits], owner: str) -> None:
         self.owner = owner
         if actuators is None:
             actuators = ()
@@ -174,8 +175,8 @@ class ActuatorSet:
             raise ParameterError(f"{owner} actuators must not repeat, got {names}")
         given = dict(items)
         #: ``{name: ActuatorLimits}`` in the model's order.
-        self.limits = {a: (given[a] if given[a] is not None else allowed[a])
-                       for a in allowed if a in given}
+        self.limits: dict[str, ActuatorLimits] = {a: given[a] or allowed[a]
+                                                  for a in allowed if a in given}
         self.names = tuple(self.limits)
 
     def __bool__(self):
@@ -188,20 +189,20 @@ class ActuatorSet:
         return f"ActuatorSet({self.limits!r})"
 
     # ---- names ---------------------------------------------------------------------------
-    def input_names(self):
+    def input_names(self) -> tuple[str, ...]:
         """``('<a>_force', ...)``: commanded forces (N), appended after the model's inputs."""
         return tuple(f"{a}_force" for a in self.names)
 
-    def output_names(self):
+    def output_names(self) -> tuple[str, ...]:
         """``('<a>_actuator_force', ...)``: applied forces (N)."""
         return tuple(f"{a}_actuator_force" for a in self.names)
 
-    def state_names(self):
+    def state_names(self) -> tuple[str, ...]:
         """``('<a>_actuator_lag', ...)`` of the actuators with a bandwidth (N)."""
         return tuple(f"{a}_actuator_lag" for a in self.names
                      if self.limits[a].bandwidth is not None)
 
-    def parameter_names(self):
+    def parameter_names(self) -> tuple[str, ...]:
         """Names of the actuators' entries of ``p`` (set limits only)."""
         out = [f"max_force_{a}_actuator" for a in self.names
                if self.limits[a].max_force is not None]
@@ -209,7 +210,7 @@ class ActuatorSet:
                 if self.limits[a].bandwidth is not None]
         return tuple(out)
 
-    def parameter_values(self):
+    def parameter_values(self) -> np.ndarray:
         """Numeric values of :meth:`parameter_names`."""
         vals = [self.limits[a].max_force for a in self.names
                 if self.limits[a].max_force is not None]
@@ -217,7 +218,7 @@ class ActuatorSet:
                  if self.limits[a].bandwidth is not None]
         return np.array(vals, dtype=float)
 
-    def units(self):
+    def units(self) -> dict[str, str]:
         """``{name: unit}`` of every actuator input, output, state and parameter."""
         u = {n: "N" for n in self.input_names() + self.output_names() + self.state_names()}
         u.update({n: ("Hz" if n.startswith("bandwidth_") else "N")
@@ -225,7 +226,8 @@ class ActuatorSet:
         return u
 
     # ---- the symbolic law ----------------------------------------------------------------
-    def build(self, u, x, P, *, width):
+    def build(self, u: Sequence[ca.SX], x: Sequence[ca.SX], P: Mapping[str, ca.SX], *,
+              width: float) -> tuple[dict[str, ca.SX], list[ca.SX]]:
         """Applied forces and lag-state derivatives.
 
         Parameters
@@ -246,7 +248,8 @@ class ActuatorSet:
         xdot : list
             Derivatives of ``x`` in order (N/s).
         """
-        forces, xdot = {}, []
+        forces: dict[str, ca.SX] = {}
+        xdot: list[ca.SX] = []
         k = 0
         for i, a in enumerate(self.names):
             lim = self.limits[a]

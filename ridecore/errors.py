@@ -6,6 +6,11 @@ so callers can catch either the packages' errors or the builtin category.
 ``passenger_ocp.errors`` and ``vehicle`` re-export these classes.
 """
 
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
 __all__ = [
     "PassengerOCPError",
     "ParameterError",
@@ -46,7 +51,8 @@ class SolverError(PassengerOCPError, RuntimeError):
         The last iterate where available (e.g. the NLP solution vector).
     """
 
-    def __init__(self, message, *, status=None, stats=None, last_iterate=None):
+    def __init__(self, message: str, *, status: str | None = None,
+                 stats: Mapping[str, Any] | None = None, last_iterate: Any = None) -> None:
         super().__init__(message)
         self.status = status
         self.stats = stats or {}

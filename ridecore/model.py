@@ -25,11 +25,18 @@ operating points and linearizations.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import InputShapeError, ParameterError, SignalError
+from .response import TimeResponse
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = ["DynamicModel", "EquilibriumPoint", "NamedSizes", "finite_number"]
 
@@ -53,7 +60,9 @@ class EquilibriumPoint:
         Names of ``x`` (for :meth:`state`).
     """
 
-    def __init__(self, x, u, residual, outputs, iterations=0, state_names=()):
+    def __init__(self, x: ArrayLike, u: ArrayLike, residual: float,
+                 outputs: Mapping[str, float], iterations: int = 0,
+                 state_names: Sequence[str] = ()) -> None:
         self.x = np.asarray(x, dtype=float).ravel()
         self.u = np.asarray(u, dtype=float).ravel()
         self.residual = float(residual)
@@ -61,7 +70,7 @@ class EquilibriumPoint:
         self.iterations = int(iterations)
         self._state_names = tuple(state_names)
 
-    def state(self, name):
+    def state(self, name: str) -> float:
         """Value of state ``name`` at the point.
 
         Raises
@@ -93,18 +102,22 @@ class NamedSizes:
     """``nx``, ``nu`` and ``np`` from the name tuples ``state_names``, ``input_names`` and
     ``p_names`` (shared by the models and the optimal-control plants)."""
 
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...]
+    p_names: tuple[str, ...]
+
     @property
-    def nx(self):
+    def nx(self) -> int:
         """Number of states."""
         return len(self.state_names)
 
     @property
-    def nu(self):
+    def nu(self) -> int:
         """Number of inputs."""
         return len(self.input_names)
 
     @property
-    def np(self):
+    def np(self) -> int:
         """Number of parameters."""
         return len(self.p_names)
 
@@ -121,26 +134,33 @@ class DynamicModel(NamedSizes):
     aliases: dict = {}
     #: The same for parameter names.
     p_aliases: dict = {}
+    # set by the subclasses' constructors (see the module docstring)
+    units: dict[str, str]
+    p: np.ndarray
+    dynamics: ca.Function
+    outputs: ca.Function
+    dynamics_smooth: ca.Function
+    outputs_smooth: ca.Function
 
     # ---- sizes and names ------------------------------------------------------------
     @property
-    def ny(self):
+    def ny(self) -> int:
         """Number of outputs."""
         return len(self.output_names)
 
-    def state_index(self, name):
+    def state_index(self, name: str) -> int:
         """Index of state ``name`` in ``x`` (SignalError lists the valid names)."""
         return _index(self.state_names, name, "state", self.aliases)
 
-    def input_index(self, name):
+    def input_index(self, name: str) -> int:
         """Index of input ``name`` in ``u`` (SignalError lists the valid names)."""
         return _index(self.input_names, name, "input", self.aliases)
 
-    def output_index(self, name):
+    def output_index(self, name: str) -> int:
         """Index of output ``name`` in ``y`` (SignalError lists the valid names)."""
         return _index(self.output_names, name, "output", self.aliases)
 
-    def parameter_index(self, name):
+    def parameter_index(self, name: str) -> int:
         """Index of parameter ``name`` in ``p`` (ParameterError lists the valid names)."""
         if name in self.p_aliases:
             name = self.p_aliases[name]
@@ -151,7 +171,7 @@ class DynamicModel(NamedSizes):
                                  f"{', '.join(self.p_names)}") from None
 
     # ---- vectors ------------------------------------------------------------------------
-    def validate_p(self, p=None):
+    def validate_p(self, p: ArrayLike | None = None) -> np.ndarray:
         """The parameter vector as a finite float array of length :attr:`np`.
 
         Parameters
@@ -207,18 +227,21 @@ class DynamicModel(NamedSizes):
                 self.validate_p(p))
 
     # ---- numeric evaluation -----------------------------------------------------------
-    def evaluate(self, x, u=None, p=None, *, smooth=False):
+    def evaluate(self, x: ArrayLike, u: ArrayLike | None = None, p: ArrayLike | None = None,
+                 *, smooth: bool = False) -> np.ndarray:
         """Numeric ``xdot`` at ``x``, ``u`` (default 0) and ``p`` (default :attr:`p`)."""
         f = self.dynamics_smooth if smooth else self.dynamics
         return np.asarray(f(*self._point(x, u, p))).ravel()
 
-    def evaluate_outputs(self, x, u=None, p=None, *, smooth=False):
+    def evaluate_outputs(self, x: ArrayLike, u: ArrayLike | None = None,
+                         p: ArrayLike | None = None, *, smooth: bool = False
+                         ) -> dict[str, float]:
         """Every output at one point as ``{name: value}``."""
         g = self.outputs_smooth if smooth else self.outputs
         y = np.asarray(g(*self._point(x, u, p))).ravel()
         return dict(zip(self.output_names, map(float, y)))
 
-    def jacobian_function(self, *, smooth=False):
+    def jacobian_function(self, *, smooth: bool = False) -> ca.Function:
         """``casadi.Function (x, u, p) -> (A, B, C, D)``: the exact Jacobians of ``xdot``
         and ``y`` with respect to ``x`` and ``u`` (cached)."""
         cache = self.__dict__.setdefault("_jacobian_cache", {})
@@ -234,10 +257,13 @@ class DynamicModel(NamedSizes):
                 ["x", "u", "p"], ["A", "B", "C", "D"])
         return cache[smooth]
 
-    def jacobians(self, x, u=None, p=None, *, smooth=False):
+    def jacobians(self, x: ArrayLike, u: ArrayLike | None = None, p: ArrayLike | None = None,
+                  *, smooth: bool = False
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Dense numeric ``(A, B, C, D)`` at ``x``, ``u`` (default 0), ``p``."""
-        return tuple(np.asarray(M) for M in
-                     self.jacobian_function(smooth=smooth)(*self._point(x, u, p)))
+        A, B, C, D = (np.asarray(M) for M in
+                      self.jacobian_function(smooth=smooth)(*self._point(x, u, p)))
+        return A, B, C, D
 
     # ---- linear analysis ---------------------------------------------------------------
     def _operating_state(self, eq, p):
@@ -246,7 +272,8 @@ class DynamicModel(NamedSizes):
         x = getattr(eq, "x", eq)
         return self._vector(x, self.nx, "the operating point's state")
 
-    def operating_point(self, eq=None, u=None, p=None):
+    def operating_point(self, eq: Any = None, u: ArrayLike | None = None,
+                        p: ArrayLike | None = None) -> control.OperatingPoint:
         """The operating point ``(x, u, y)`` as a ``control.OperatingPoint``.
 
         Parameters
@@ -260,11 +287,11 @@ class DynamicModel(NamedSizes):
         """
         import control
 
-        p = self.validate_p(p)
-        x = self._operating_state(eq, p)
-        u = self._vector(u, self.nu, "u")
-        y = np.asarray(self.outputs(x, u, p)).ravel()
-        return control.OperatingPoint(x, u, y)
+        pv = self.validate_p(p)
+        x = self._operating_state(eq, pv)
+        u0 = self._vector(u, self.nu, "u")
+        y = np.asarray(self.outputs(x, u0, pv)).ravel()
+        return control.OperatingPoint(x, u0, y)
 
     def _select(self, names, all_names, kind):
         if names is None:
@@ -277,7 +304,10 @@ class DynamicModel(NamedSizes):
                               f"{list(names)}")
         return idx
 
-    def linearize(self, eq=None, *, u=None, p=None, inputs=None, outputs=None, smooth=False):
+    def linearize(self, eq: Any = None, *, u: ArrayLike | None = None,
+                  p: ArrayLike | None = None, inputs: str | Sequence[str] | None = None,
+                  outputs: str | Sequence[str] | None = None,
+                  smooth: bool = False) -> control.StateSpace:
         """The linearization at an operating point, as a named ``control.StateSpace``.
 
         The linear model maps deviations of the inputs from ``u`` to deviations of the
@@ -292,7 +322,7 @@ class DynamicModel(NamedSizes):
             Input at the operating point (default 0).
         p : array_like, optional, keyword-only
             Parameters (default :attr:`p`).
-        inputs, outputs : sequence of str, optional, keyword-only
+        inputs, outputs : str or sequence of str, optional, keyword-only
             Signals to keep (default all).
         smooth : bool, optional, keyword-only
             Differentiate the smooth form.
@@ -321,11 +351,12 @@ class DynamicModel(NamedSizes):
                           name=f"{self.name}_linear")
 
     # ---- to be provided by subclasses --------------------------------------------------
-    def equilibrium(self, p=None, **options):  # pragma: no cover - interface
+    def equilibrium(self, p: ArrayLike | None = None,
+                    **options: Any) -> EquilibriumPoint:  # pragma: no cover - interface
         """The model's static equilibrium (an :class:`EquilibriumPoint`)."""
         raise NotImplementedError
 
-    def simulate(self, *args, **kwargs):  # pragma: no cover - interface
+    def simulate(self, *args: Any, **kwargs: Any) -> TimeResponse:  # pragma: no cover
         """A simulation (a :class:`ridecore.response.TimeResponse`)."""
         raise NotImplementedError
 
@@ -334,7 +365,8 @@ class DynamicModel(NamedSizes):
                 self.state_names + self.input_names + self.output_names}
 
 
-def finite_number(name, value, *, positive=False, nonneg=False):
+def finite_number(name: str, value: object, *, positive: bool = False,
+                  nonneg: bool = False) -> float:
     """``value`` as a finite float (bools rejected); ParameterError names ``name``."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise ParameterError(f"{name} must be a real number, got {value!r}")

@@ -10,12 +10,22 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import zipfile
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import InputShapeError, ParameterError, SignalError
+
+if TYPE_CHECKING:
+    import control
+    import pandas
+    import xarray
+    from matplotlib.axes import Axes
 
 __all__ = ["TimeResponse", "SavedVerdict"]
 
@@ -73,9 +83,13 @@ class TimeResponse:
     ([1.0, 1.0], 'N')
     """
 
-    def __init__(self, t, x, u, y, *, state_names, input_names, output_names, units=None,
-                 aliases=None, stats=None, verdict=None, wall_time=None, name="", p=None,
-                 warnings=()):
+    def __init__(self, t: ArrayLike, x: ArrayLike, u: ArrayLike, y: ArrayLike, *,
+                 state_names: Sequence[str], input_names: Sequence[str],
+                 output_names: Sequence[str], units: Mapping[str, str] | None = None,
+                 aliases: Mapping[str, str] | None = None,
+                 stats: Mapping[str, Any] | None = None, verdict: Any = None,
+                 wall_time: float | None = None, name: str = "", p: ArrayLike | None = None,
+                 warnings: Sequence[str] = ()) -> None:
         self.t = np.asarray(t, dtype=float).ravel()
         n = self.t.size
         arrays = {}
@@ -101,7 +115,7 @@ class TimeResponse:
         self.name = str(name)
         self.p = None if p is None else np.asarray(p, dtype=float).ravel()
         self.warnings = [str(w) for w in warnings]
-        self._where = {}
+        self._where: dict[str, tuple[str, int]] = {}
         for kind in _KINDS:
             for i, s in enumerate(getattr(self, {"x": "state_names", "u": "input_names",
                                                  "y": "output_names"}[kind])):
@@ -111,12 +125,12 @@ class TimeResponse:
 
     # ---- access by name ---------------------------------------------------------------
     @property
-    def names(self):
+    def names(self) -> tuple[str, ...]:
         """Every signal name (outputs, then states, then inputs; names in several kinds
         once)."""
         return tuple(self._where)
 
-    def resolve(self, name):
+    def resolve(self, name: str) -> str:
         """The full signal name of ``name`` (a signal name or an alias).
 
         Raises
@@ -141,18 +155,18 @@ class TimeResponse:
         kind, i = self._where[self.resolve(name)]
         return getattr(self, kind)[:, i]
 
-    def unit(self, name):
+    def unit(self, name: str) -> str:
         """Unit of signal ``name`` (``''`` when unknown)."""
         if name in _TIME_NAMES:
             return "s"
         return self.units.get(self.resolve(name), "")
 
-    def deviation(self, name, reference=None):
+    def deviation(self, name: str, reference: float | None = None) -> np.ndarray:
         """Signal ``name`` minus its value at ``t[0]`` (or minus ``reference``)."""
         s = self[name]
         return s - (s[0] if reference is None else reference)
 
-    def select(self, prefix):
+    def select(self, prefix: str) -> TimeResponse:
         """The signals named ``<prefix>_<name>`` as a response of their own, named
         ``<name>`` (e.g. ``coupled.select('passenger')``); same times, stats, verdict.
 
@@ -177,7 +191,7 @@ class TimeResponse:
                             verdict=self.verdict, wall_time=self.wall_time, name=prefix,
                             warnings=self.warnings)
 
-    def window(self, t0, t1):
+    def window(self, t0: float, t1: float) -> TimeResponse:
         """The samples with ``t0 <= t <= t1`` as a new response.
 
         Raises
@@ -204,13 +218,13 @@ class TimeResponse:
             names = [names]
         return tuple(self.resolve(n) for n in names)
 
-    def to_dict(self, names=None):
+    def to_dict(self, names: str | Sequence[str] | None = None) -> dict[str, np.ndarray]:
         """``{'t': t, name: values}`` of the named signals (default all)."""
         out = {"t": self.t}
         out.update({n: self[n] for n in self._names(names)})
         return out
 
-    def to_pandas(self, names=None):
+    def to_pandas(self, names: str | Sequence[str] | None = None) -> pandas.DataFrame:
         """A ``pandas.DataFrame`` indexed by time ``t`` (s), one column per signal; the
         units are in ``df.attrs['units']``."""
         import pandas as pd
@@ -220,7 +234,7 @@ class TimeResponse:
         df.attrs["units"] = {n: self.units.get(n, "") for n in names}
         return df
 
-    def to_xarray(self, names=None):
+    def to_xarray(self, names: str | Sequence[str] | None = None) -> xarray.Dataset:
         """An ``xarray.Dataset`` over the time coordinate ``t``, one variable per signal
         with a ``units`` attribute."""
         import xarray as xr
@@ -231,7 +245,8 @@ class TimeResponse:
         ds.attrs["name"] = self.name
         return ds
 
-    def to_control(self, names=None):
+    def to_control(self, names: str | Sequence[str] | None = None
+                   ) -> control.TimeResponseData:
         """The named signals as a ``control.TimeResponseData`` (outputs only)."""
         import control
 
@@ -239,7 +254,8 @@ class TimeResponse:
         return control.TimeResponseData(self.t, np.vstack([self[n] for n in names]),
                                         output_labels=list(names), sysname=self.name or None)
 
-    def plot(self, names, *, ax=None, deviation=False, label_prefix=""):
+    def plot(self, names: str | Sequence[str], *, ax: Axes | None = None,
+             deviation: bool = False, label_prefix: str = "") -> Axes:
         """Plot signals against time, one line each, axes labelled with units.
 
         Parameters
@@ -276,7 +292,7 @@ class TimeResponse:
         return ax
 
     # ---- files --------------------------------------------------------------------------
-    def save(self, path):
+    def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the response to ``path`` (a ``.npz`` file, suffix added if missing).
 
         The file holds the arrays ``t``, ``x``, ``u``, ``y`` (and ``p`` when set) and one
@@ -318,8 +334,8 @@ class TimeResponse:
                 "output_names": list(self.output_names), "units": self.units,
                 "aliases": self.aliases, "stats": self.stats, "name": self.name,
                 "wall_time": self.wall_time, "warnings": self.warnings, "verdict": verdict}
-        arrays = {"t": self.t, "x": self.x, "u": self.u, "y": self.y,
-                  "meta": np.array(json.dumps(_jsonable(meta)))}
+        arrays: dict[str, Any] = {"t": self.t, "x": self.x, "u": self.u, "y": self.y,
+                                  "meta": np.array(json.dumps(_jsonable(meta)))}
         if self.p is not None:
             arrays["p"] = self.p
         with open(path, "wb") as fh:
@@ -327,7 +343,7 @@ class TimeResponse:
         return path
 
     @classmethod
-    def load(cls, path):
+    def load(cls, path: str | os.PathLike[str]) -> TimeResponse:
         """Read a response written by :meth:`save`.
 
         A saved verdict comes back as a :class:`SavedVerdict` (its fields as attributes).
@@ -387,7 +403,7 @@ class SavedVerdict:
         The saved dictionary.
     """
 
-    def __init__(self, fields):
+    def __init__(self, fields: Mapping[str, Any]) -> None:
         object.__setattr__(self, "_fields", dict(fields))
 
     def __getattr__(self, name):
@@ -400,7 +416,7 @@ class SavedVerdict:
     def __setattr__(self, name, value):
         raise AttributeError("a saved verdict is read-only")
 
-    def to_dict(self):
+    def to_dict(self) -> dict[str, Any]:
         """The saved fields."""
         return dict(self._fields)
 

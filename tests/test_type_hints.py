@@ -1,0 +1,131 @@
+"""Every public callable of the annotated modules carries complete type hints that resolve.
+
+Walks the ``__all__`` of the modules below (functions, and the public methods, properties,
+static and class methods of the exported classes) and checks that every parameter and
+the return are annotated and that ``typing.get_type_hints`` resolves them. Names imported
+only under ``if TYPE_CHECKING:`` are resolved the way a type checker sees them: the
+module's ``TYPE_CHECKING`` imports are executed into the local namespace of the look-up.
+"""
+
+from __future__ import annotations
+
+import ast
+import importlib
+import inspect
+import sys
+import typing
+
+import pytest
+
+#: The public modules whose ``__all__`` is walked.
+MODULES = (
+    "ridecore", "ridecore.errors", "ridecore.model", "ridecore.response", "ridecore.actuators",
+    "ridecore.signals",
+    "vehicle", "vehicle.halfcar", "vehicle.parameters", "vehicle.roads", "vehicle.simulation",
+    "passenger_ocp.model", "passenger_ocp.parameters", "passenger_ocp.names",
+    "passenger_ocp.linear", "passenger_ocp.frequency", "passenger_ocp.coupling",
+    "passenger_ocp.conditions", "passenger_ocp.postural", "passenger_ocp.validity",
+    "passenger_ocp.validation", "passenger_ocp.variants", "passenger_ocp.threads",
+    "passenger_ocp.compiled", "passenger_ocp.scenarios", "passenger_ocp.report",
+    "passenger_ocp.comfort", "passenger_ocp.comfort.iso2631", "passenger_ocp.comfort.index",
+    "passenger_ocp.identify",
+    "passenger_ocp.studies", "passenger_ocp.studies.spec", "passenger_ocp.studies.runner",
+    "passenger_ocp.studies.checkpoint", "passenger_ocp.studies.config",
+    "passenger_ocp.studies.metadata", "passenger_ocp.studies.evaluators",
+    "passenger_ocp.studies.exceptions",
+    "passenger_ocp.plotting", "passenger_ocp.plotting.animation",
+    "passenger_ocp.plotting.design", "passenger_ocp.plotting.frequency",
+    "passenger_ocp.plotting.style",
+)
+
+#: Modules (where the callables are defined) not annotated yet: skipped, listed explicitly.
+#: ``passenger_ocp.ocp`` and ``passenger_ocp.control`` are outside this test altogether.
+NOT_YET_ANNOTATED = (
+    "vehicle.halfcar", "vehicle.parameters", "vehicle.roads", "vehicle.simulation",
+    "passenger_ocp.model", "passenger_ocp.parameters", "passenger_ocp.names",
+    "passenger_ocp.linear", "passenger_ocp.frequency", "passenger_ocp.coupling",
+    "passenger_ocp.conditions", "passenger_ocp.postural", "passenger_ocp.validity",
+    "passenger_ocp.validation", "passenger_ocp.variants", "passenger_ocp.threads",
+    "passenger_ocp.compiled", "passenger_ocp.scenarios", "passenger_ocp.report",
+    "passenger_ocp.comfort", "passenger_ocp.identify", "passenger_ocp.studies",
+    "passenger_ocp.plotting",
+)
+
+_OUT_OF_SCOPE = ("passenger_ocp.ocp", "passenger_ocp.control")
+
+
+def _in_scope(module_name):
+    if not module_name.startswith(("ridecore", "vehicle", "passenger_ocp")):
+        return False
+    return not any(module_name == m or module_name.startswith(m + ".")
+                   for m in _OUT_OF_SCOPE + NOT_YET_ANNOTATED)
+
+
+def _callables():
+    seen, out = set(), []
+    for m in MODULES:
+        mod = importlib.import_module(m)
+        for name in mod.__all__:
+            obj = getattr(mod, name)
+            found = []
+            if inspect.isfunction(obj):
+                found.append((name, obj))
+            elif inspect.isclass(obj):
+                for attr, value in vars(obj).items():
+                    if attr.startswith("_") and attr != "__init__":
+                        continue
+                    if isinstance(value, (staticmethod, classmethod)):
+                        value = value.__func__
+                    elif isinstance(value, property):
+                        value = value.fget
+                    if inspect.isfunction(value):
+                        found.append((f"{obj.__qualname__}.{attr}", value))
+            for qual, fn in found:
+                if fn in seen or not _in_scope(fn.__module__):
+                    continue
+                seen.add(fn)
+                out.append((f"{fn.__module__}:{qual}", fn))
+    return out
+
+
+_TC_CACHE: dict = {}
+
+
+def _type_checking_names(module_name):
+    """The names a module imports under ``if TYPE_CHECKING:`` (executed here)."""
+    if module_name not in _TC_CACHE:
+        mod = sys.modules[module_name]
+        tree = ast.parse(inspect.getsource(mod))
+        ns = {"__name__": module_name, "__package__": mod.__package__}
+        for node in tree.body:
+            if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+                code = compile(ast.Module(body=node.body, type_ignores=[]),
+                               mod.__file__, "exec")
+                exec(code, ns)  # noqa: S102 - the module's own import statements
+        _TC_CACHE[module_name] = {k: v for k, v in ns.items() if not k.startswith("__")}
+    return _TC_CACHE[module_name]
+
+
+CALLABLES = _callables()
+
+
+def test_walk_finds_the_public_api():
+    names = {q for q, _ in CALLABLES}
+    # a few anchors in each package: the walk did not come back (nearly) empty
+    for anchor in ("ridecore.response:TimeResponse.save", "ridecore.model:finite_number"):
+        assert anchor in names
+    assert len(CALLABLES) > 30
+
+
+@pytest.mark.parametrize("qualname,fn", CALLABLES, ids=[q for q, _ in CALLABLES])
+def test_public_callable_is_fully_annotated(qualname, fn):
+    sig = inspect.signature(fn)
+    params = list(sig.parameters.values())
+    missing = [p.name for i, p in enumerate(params)
+               if p.annotation is inspect.Parameter.empty
+               and not (i == 0 and p.name in ("self", "cls"))]
+    if sig.return_annotation is inspect.Signature.empty:
+        missing.append("return")
+    assert not missing, f"{qualname}: not annotated: {', '.join(missing)}"
+    hints = typing.get_type_hints(fn, localns=_type_checking_names(fn.__module__))
+    assert "return" in hints
