@@ -18,8 +18,9 @@ the optimal design with the exact model and returns one :class:`DesignResult`::
     t, q = result.sample("cushion_q")                     # verified (exact) re-simulation
 
 Modules: :mod:`.problem` and :mod:`.scenarios` (what is designed, over which
-manoeuvres), :mod:`.plants` (the dynamic systems), :mod:`.objectives` (what is
-minimized), :mod:`.transcription`, :mod:`.shooting`, :mod:`.collocation`,
+manoeuvres), :mod:`.plants` (the dynamic systems), :mod:`.objectives` and :mod:`.metrics` (what
+is minimized: the comfort index, quadratic forms, ISO 2631-1 a_w / VDV, SEAT, lumbar
+load), :mod:`.transcription`, :mod:`.shooting`, :mod:`.collocation`,
 :mod:`.frequency` (how it becomes an NLP; :mod:`.auto` chooses one), :mod:`.options`
 (IPOPT), :mod:`.solve`, :mod:`.progress`, :mod:`.result`; many starts in :mod:`.multistart`; ready-made problems in
 :mod:`.seat`, :mod:`.suspension`, :mod:`.combined`; speed profiles in :mod:`.speed` and
@@ -32,12 +33,16 @@ from .collocation import CollocationGrid
 from .combined import (COMBINED_WEIGHTS, combined_problem, combined_scenarios, design_combined,
                        short_random_road_scenario)
 from .frequency import FrequencyDomain, expected_values, random_road_scenario
+from .metrics import (LUMBAR_SIGNALS, METRIC_UNITS, METRICS, LumbarLoad, SEATValue,
+                      VibrationDoseValue, WeightedAcceleration, design_metrics,
+                      lumbar_peak_constraints, metric_objective, weighting_filter)
 from .multistart import (START_METHODS, LocalOptimum, MultiStartResult, StartRun,
                          multi_start, solve_many, start_points, with_initial)
 from .objectives import (ComfortObjective, Objective, ObjectiveExpression, ObjectiveValue,
                          QuadraticObjective, TravelTime, WeightedSum)
 from .options import SUCCESS_STATUSES, IpoptOptions
-from .plants import EquilibriumBlock, OdePlant, PassengerPlant, Plant, VehiclePassengerPlant
+from .plants import (AugmentedPlant, EquilibriumBlock, OdePlant, PassengerPlant, Plant,
+                     SignalFilter, VehiclePassengerPlant)
 from .problem import DesignProblem, DesignVariable, PathConstraint
 from .progress import IterationEvent, Progress, ProgressPrinter, RoundEvent, RoundFinished
 from .result import (ConstraintReport, ConstraintReports, DesignResult, DesignVerification,
@@ -62,6 +67,8 @@ __all__ = [
     "PassengerPlant",
     "VehiclePassengerPlant",
     "OdePlant",
+    "SignalFilter",
+    "AugmentedPlant",
     # problem
     "DesignVariable",
     "Scenario",
@@ -76,6 +83,18 @@ __all__ = [
     "QuadraticObjective",
     "TravelTime",
     "WeightedSum",
+    # metrics (ISO 2631-1, SEAT, lumbar load)
+    "WeightedAcceleration",
+    "VibrationDoseValue",
+    "SEATValue",
+    "LumbarLoad",
+    "LUMBAR_SIGNALS",
+    "METRICS",
+    "METRIC_UNITS",
+    "metric_objective",
+    "lumbar_peak_constraints",
+    "design_metrics",
+    "weighting_filter",
     # scenarios
     "base_velocity_scenario",
     "hump_scenario",

@@ -245,14 +245,15 @@ def _build(problem, tr):
     if not isinstance(problem, DesignProblem):
         raise ParameterError(f"expected a DesignProblem, got {type(problem).__name__}")
     tic = time.perf_counter()
-    pb, plant = problem, problem.plant
+    pb, plant = problem, problem.nlp_plant
     cols = _road_columns(plant)
     db = design_block(pb)
     P, x_eq, w0 = db.P, db.x_eq, db.w0
     thf = plant.theta_function()
     # the objective as weighted mean squares of signals, per component
-    mparts = pb.objective.mean_square_parts(plant)
-    sig_names = [n for _, _, names, _ in mparts for n in names]
+    mparts = [tuple(mp) + (None,) * (5 - len(mp))
+              for mp in pb.objective.mean_square_parts(plant)]
+    sig_names = [n for _, _, names, _, _ in mparts for n in names]
     con_names = [plant.resolve_signal(c.signal) for c in pb.constraints]
     all_names = list(dict.fromkeys(sig_names + con_names))
     lin = _linearization(plant, all_names)
@@ -270,12 +271,13 @@ def _build(problem, tr):
                            tr.parallelization)
         idx = [all_names.index(n) for n in sig_names]
         comp, terms = [], []
-        for _, w_part, names, weights in mparts:
+        for _, w_part, names, weights, transform in mparts:
             tp_ = [weights[i] * ms[all_names.index(n)] for i, n in enumerate(names)]
-            comp.append(ca.sum1(ca.vertcat(*tp_)))
+            c_ms = ca.sum1(ca.vertcat(*tp_))
+            comp.append(ca.sqrt(c_ms) if transform == "sqrt" else c_ms)
             terms += [w_part * t for t in tp_] if len(mparts) > 1 else tp_
         terms = ca.vertcat(*terms)
-        J = sum(w_part * c for (_, w_part, _, _), c in zip(mparts, comp)) \
+        J = sum(w_part * c for (_, w_part, _, _, _), c in zip(mparts, comp)) \
             if len(mparts) > 1 else comp[0]
         J_terms.append(J)
         parts.append(ca.vertcat(*comp))
@@ -320,7 +322,7 @@ def _build(problem, tr):
                "design": db.n_design, "equilibrium": db.eq.nw, "frequencies": tr.frequencies},
         build_time=time.perf_counter() - tic, J0=J0, J_scale=J_scale, eval_fn=eval_fn,
         parameter_fn=ca.Function("parameters", [w], [P]),
-        part_names=tuple(label for label, _, _, _ in mparts),
+        part_names=tuple(label for label, _, _, _, _ in mparts),
         equilibrium_description=db.eq.description, eq_block=db.eq, n_design=db.n_design,
         constraint_names=tuple(c.name for c in pb.constraints),
         objective_names=tuple(sig_names), details_fn=det_fn,

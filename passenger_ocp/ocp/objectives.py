@@ -141,6 +141,13 @@ class Objective(abc.ABC):
         """Raise ``ParameterError``/``SignalError`` if ``plant`` cannot provide what the
         objective needs (default: nothing to check)."""
 
+    def signal_filters(self, plant):
+        """The :class:`~passenger_ocp.ocp.plants.SignalFilter` states the objective needs
+        appended to ``plant`` (default none). :attr:`DesignProblem.nlp_plant` appends
+        them; :meth:`expression` then receives the augmented plant, whose signals include
+        the filters' outputs by name."""
+        return ()
+
     @abc.abstractmethod
     def expression(self, plant):
         """The :class:`ObjectiveExpression` of this objective for ``plant``."""
@@ -171,8 +178,9 @@ class Objective(abc.ABC):
         """The objective as weighted mean squares of plant signals, what the
         frequency-domain transcription can express: a list of ``(label, weight, signal
         names, signal weights)``, one per component, with the component's value
-        ``sum_k w_k E[(y_k - y_k,eq)^2]`` and the objective ``sum weight * value``.
-        Raises ParameterError for objectives of another form."""
+        ``sum_k w_k E[(y_k - y_k,eq)^2]`` and the objective ``sum weight * value``; a
+        fifth entry ``'sqrt'`` makes the component's value the root of that sum (an
+        r.m.s.). Raises ParameterError for objectives of another form."""
         raise ParameterError(f"{type(self).__name__} is not a weighted mean square of plant "
                              "signals, which the frequency-domain transcription needs")
 
@@ -472,6 +480,13 @@ class WeightedSum(Objective):
         for _, o in self.terms:
             o.check(plant)
 
+    def signal_filters(self, plant):
+        out = {}
+        for _, o in self.terms:
+            for f in o.signal_filters(plant):
+                out.setdefault(f.name, f)
+        return tuple(out.values())
+
     def expression(self, plant):
         exprs = [o.expression(plant) for _, o in self.terms]
         weights = [w for w, _ in self.terms]
@@ -520,6 +535,6 @@ class WeightedSum(Objective):
     def mean_square_parts(self, plant):
         out = []
         for (w, o), label in zip(self.terms, self.labels()):
-            for _, wi, names, weights in o.mean_square_parts(plant):
-                out.append((label, w * wi, names, weights))
+            for part in o.mean_square_parts(plant):
+                out.append((label, w * part[1]) + tuple(part[2:]))
         return out

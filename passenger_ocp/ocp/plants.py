@@ -40,6 +40,8 @@ __all__ = [
     "PassengerPlant",
     "OdePlant",
     "VehiclePassengerPlant",
+    "SignalFilter",
+    "AugmentedPlant",
 ]
 
 
@@ -77,6 +79,10 @@ class Plant(NamedSizes):
     input_names: tuple = ()
     p_names: tuple = ()
     p_nominal: np.ndarray = np.zeros(0)
+    #: Name of the input that is the seat base's vertical velocity (m/s) when the
+    #: scenario prescribes the seat-base motion (None: no such input), e.g. for the SEAT
+    #: value (:class:`~passenger_ocp.ocp.metrics.SEATValue`).
+    floor_velocity_input = None
 
     # ---- names ---------------------------------------------------------------------------
     def resolve_parameter(self, name):
@@ -387,6 +393,7 @@ class PassengerPlant(Plant):
     """
 
     name = "passenger"
+    floor_velocity_input = "heave_vel"
 
     def __init__(self, model=None, *, form="nonlinear"):
         from ..model import PassengerModel
@@ -767,3 +774,281 @@ def _scenario_speed(scenario):
         raise InputShapeError(f"scenario {scenario.name!r} has no speed: build it with "
                               "road_scenario()")
     return float(spd)
+
+
+# ==========================================================================================
+# filter states appended to a plant (ISO weightings of the metric objectives)
+# ==========================================================================================
+@dataclasses.dataclass(frozen=True, eq=False)
+class SignalFilter:
+    """A small ODE driven by one plant signal or input, appended to a plant's state.
+
+    ``xf' = f(xf, v)``, ``z = h(xf, v)`` with ``v`` the plant signal (or input)
+    ``source``; its output ``z`` becomes the signal ``name`` of the
+    :class:`AugmentedPlant`. The metric objectives (:mod:`passenger_ocp.ocp.metrics`)
+    declare these for the ISO 2631-1 frequency weightings.
+
+    Attributes
+    ----------
+    name : str
+        Name of the output signal (also the prefix of the state names), e.g.
+        ``'Wk[seat_acc_z]'``; filters with the same name are the same filter.
+    source : str
+        Canonical plant signal name (``kind='signal'``) or plant input name
+        (``kind='input'``) that drives the filter.
+    kind : {'signal', 'input'}
+    function : casadi.Function
+        ``(xf[n], v) -> (xfdot[n], z)``.
+    steady : casadi.Function
+        ``v -> xf``: the filter's state at rest for a constant ``v`` (its value at the
+        plant's equilibrium starts every scenario).
+    state_names : tuple of str
+    unit : str
+        Unit of ``z`` (reported).
+    """
+
+    name: str
+    source: str
+    kind: str
+    function: ca.Function
+    steady: ca.Function
+    state_names: tuple
+    unit: str = ""
+
+    def __post_init__(self):
+        if self.kind not in ("signal", "input"):
+            raise ParameterError(f"filter kind must be 'signal' or 'input', got {self.kind!r}")
+        if not isinstance(self.function, ca.Function) or not isinstance(self.steady,
+                                                                         ca.Function):
+            raise ParameterError("a SignalFilter needs casadi.Function objects")
+        n = len(self.state_names)
+        if self.function.size1_in(0) != n or self.steady.size1_out(0) != n:
+            raise InputShapeError(f"filter {self.name!r}: {n} state names, but its functions "
+                                  f"have {self.function.size1_in(0)} states")
+
+    @property
+    def nx(self):
+        """Number of filter states."""
+        return len(self.state_names)
+
+
+class AugmentedPlant(Plant):
+    """A plant with :class:`SignalFilter` states appended to its state vector.
+
+    State ``[x_plant; xf_1; ...]``; the filters' outputs are extra signals (by the
+    filter's name). The NLP's dynamics, signals, equilibrium and initial state are the
+    plant's with the filters appended, so every time-domain transcription and the
+    frequency-domain one (which linearizes the plant: the filter's transfer function
+    multiplies the plant's) transcribe the filter states exactly like the plant's.
+    :meth:`simulate` runs the plant's own simulation and integrates the filters on its
+    samples (CVODES, the driving signal linear between samples); it is used for the
+    transcriptions' initial guesses -- verification re-simulates the plant itself and
+    applies the sampled-signal metrics.
+
+    Parameters
+    ----------
+    plant : Plant
+    filters : sequence of SignalFilter
+        Unique names; sources must be signals or inputs of ``plant``.
+
+    Raises
+    ------
+    ParameterError
+        A filter that is not a SignalFilter, a repeated filter name, a name that is
+        already a signal of the plant.
+    SignalError
+        A source the plant does not have.
+    """
+
+    def __init__(self, plant, filters):
+        if not isinstance(plant, Plant):
+            raise ParameterError(f"plant must be a Plant, got {type(plant).__name__}")
+        filters = tuple(filters)
+        names = set()
+        for f in filters:
+            if not isinstance(f, SignalFilter):
+                raise ParameterError(f"filters must be SignalFilter objects, got {f!r}")
+            if f.name in names or f.name in plant.signal_names:
+                raise ParameterError(f"filter name {f.name!r} is used twice")
+            names.add(f.name)
+            if f.kind == "signal":
+                plant.resolve_signal(f.source)
+            elif f.source not in plant.input_names:
+                raise SignalError(f"filter {f.name!r}: {plant.name} has no input "
+                                  f"{f.source!r}; inputs: {', '.join(plant.input_names)}")
+        self.base = plant
+        self.filters = filters
+        self.name = plant.name
+        self.nxb = plant.nx
+        self.state_names = tuple(plant.state_names) + tuple(
+            f"{f.name}:{s}" for f in filters for s in f.state_names)
+        self.input_names = tuple(plant.input_names)
+        self.p_names = tuple(plant.p_names)
+        self.p_nominal = np.asarray(plant.p_nominal, dtype=float)
+        self._fnames = tuple(f.name for f in filters)
+        self.floor_velocity_input = plant.floor_velocity_input
+
+    def __repr__(self):
+        return f"AugmentedPlant({self.base!r}, filters={list(self._fnames)})"
+
+    # ---- names -------------------------------------------------------------------------
+    def resolve_parameter(self, name):
+        return self.base.resolve_parameter(name)
+
+    def parameter_kind(self, name):
+        return self.base.parameter_kind(name)
+
+    @property
+    def signal_names(self):
+        return tuple(self.base.signal_names) + self._fnames
+
+    def resolve_signal(self, name):
+        if name in self._fnames:
+            return name
+        return self.base.resolve_signal(name)
+
+    # ---- NLP side ----------------------------------------------------------------------
+    @property
+    def ntheta(self):
+        return self.base.ntheta
+
+    def theta_function(self):
+        p = ca.SX.sym("p", self.np)
+        xo = ca.SX.sym("x_op", self.nx)
+        uo = ca.SX.sym("u_op", self.nu)
+        th = self.base.theta_function()(p, xo[:self.nxb], uo)
+        return ca.Function("theta", [p, xo, uo], [th], ["p", "x_op", "u_op"], ["theta"])
+
+    def _drives(self, xb, u, th):
+        """The filters' driving values at ``(xb, u, theta)`` (SX)."""
+        srcs = [f.source for f in self.filters if f.kind == "signal"]
+        ys = self.base.signal_function(srcs)(xb, u, th) if srcs else ca.SX(0, 1)
+        out, k = [], 0
+        for f in self.filters:
+            if f.kind == "signal":
+                out.append(ys[k])
+                k += 1
+            else:
+                out.append(u[self.input_names.index(f.source)])
+        return out
+
+    def _split(self, x):
+        parts, k = [], self.nxb
+        for f in self.filters:
+            parts.append(x[k:k + f.nx])
+            k += f.nx
+        return x[:self.nxb], parts
+
+    def rhs(self):
+        x = ca.SX.sym("x", self.nx)
+        u = ca.SX.sym("u", self.nu)
+        th = ca.SX.sym("theta", self.ntheta)
+        xb, xfs = self._split(x)
+        v = self._drives(xb, u, th)
+        xdot = [self.base.rhs()(xb, u, th)]
+        xdot += [f.function(xf, vi)[0] for f, xf, vi in zip(self.filters, xfs, v)]
+        return ca.Function("rhs", [x, u, th], [ca.vertcat(*xdot)], ["x", "u", "theta"],
+                           ["xdot"])
+
+    def signal_function(self, names):
+        x = ca.SX.sym("x", self.nx)
+        u = ca.SX.sym("u", self.nu)
+        th = ca.SX.sym("theta", self.ntheta)
+        xb, xfs = self._split(x)
+        names = [self.resolve_signal(n) for n in names]
+        bnames = [n for n in names if n not in self._fnames]
+        yb = self.base.signal_function(bnames)(xb, u, th) if bnames else ca.SX(0, 1)
+        v = self._drives(xb, u, th) if len(bnames) < len(names) else None
+        ex, k = [], 0
+        for n in names:
+            if n in self._fnames:
+                i = self._fnames.index(n)
+                ex.append(self.filters[i].function(xfs[i], v[i])[1])
+            else:
+                ex.append(yb[k])
+                k += 1
+        return ca.Function("signals", [x, u, th], [ca.vertcat(*ex)], ["x", "u", "theta"], ["y"])
+
+    def _steady_states(self, xb_eq, p):
+        """The filters' states at the plant's equilibrium ``xb_eq`` (zero input)."""
+        th = self.base.theta_function()(p, xb_eq, ca.DM.zeros(self.nu))
+        xs, us = ca.SX.sym("x", self.nxb), ca.SX.sym("u", self.nu)
+        ts = ca.SX.sym("theta", self.ntheta)
+        drive = ca.Function("drives", [xs, us, ts], [ca.vertcat(*self._drives(xs, us, ts))])
+        v = drive(xb_eq, ca.DM.zeros(self.nu), th)
+        return [f.steady(v[i]) for i, f in enumerate(self.filters)]
+
+    def equilibrium_block(self, p0):
+        bb = self.base.equilibrium_block(p0)
+        w = ca.SX.sym("w", bb.nw)
+        p = ca.SX.sym("p", self.np)
+        xb, g = bb.fun(w, p)
+        x_eq = ca.vertcat(xb, *self._steady_states(xb, p))
+        fun = ca.Function("equilibrium", [w, p], [x_eq, g], ["w", "p"], ["x_eq", "g"])
+        return EquilibriumBlock(bb.nw, bb.w0, bb.w_scale, fun,
+                                bb.description + f" (+ {len(self.filters)} signal filters "
+                                "at rest)")
+
+    def initial_state(self, x_eq, scenario):
+        xb0 = self.base.initial_state(x_eq[:self.nxb], scenario)
+        if isinstance(x_eq, (ca.MX, ca.SX, ca.DM)):
+            return ca.vertcat(xb0, x_eq[self.nxb:])
+        x_eq = np.asarray(x_eq, dtype=float).ravel()
+        return np.concatenate([np.asarray(xb0, dtype=float).ravel(), x_eq[self.nxb:]])
+
+    # ---- the passenger inside --------------------------------------------------------------
+    @property
+    def passenger(self):
+        """The base plant's passenger (None: none)."""
+        return self.base.passenger
+
+    def passenger_signal(self, name):
+        return self.base.passenger_signal(name)
+
+    def passenger_parts(self, p, x_eq, response):
+        return self.base.passenger_parts(p, np.asarray(x_eq)[:self.nxb], response)
+
+    # ---- numeric side ------------------------------------------------------------------------
+    def equilibrium_state(self, p):
+        p = np.asarray(p, dtype=float)
+        xb = np.asarray(self.base.equilibrium_state(p), dtype=float).ravel()
+        xf = [np.asarray(v, dtype=float).ravel() for v in self._steady_states(ca.DM(xb), p)]
+        return np.concatenate([xb] + xf)
+
+    def simulate(self, scenario, p, *, exact=True, t=None):
+        res = self.base.simulate(scenario, p, exact=exact, t=t)
+        tt = np.asarray(res.t, dtype=float)
+        p = np.asarray(p, dtype=float)
+        X = np.asarray(res.x, dtype=float)
+        U = np.asarray(res.u, dtype=float)
+        xb0 = X[0]
+        th = np.asarray(self.base.theta_function()(p, xb0, U[0])).ravel()
+        xs, us = ca.SX.sym("x", self.nxb), ca.SX.sym("u", self.nu)
+        ts = ca.SX.sym("theta", self.ntheta)
+        drive = ca.Function("drives", [xs, us, ts], [ca.vertcat(*self._drives(xs, us, ts))])
+        V = np.asarray(drive.map(tt.size)(X.T, U.T, np.tile(th[:, None], (1, tt.size)))).T
+        x_eq = self.equilibrium_state(p)
+        cols, k = [X], self.nxb
+        for i, f in enumerate(self.filters):
+            cols.append(_integrate_filter(f, x_eq[k:k + f.nx], tt, V[:, i]))
+            k += f.nx
+        return TimeResponse(tt, np.hstack(cols), U, np.zeros((tt.size, 0)),
+                            state_names=self.state_names, input_names=self.input_names,
+                            output_names=(), name=res.name, p=p)
+
+    def max_input_interval(self):
+        return self.base.max_input_interval()
+
+
+def _integrate_filter(f, x0, t, v):
+    """States of filter ``f`` at ``t`` from ``x0``, driven by ``v`` linear between the
+    samples (one CVODES integration, step bounded by the sample spacing)."""
+    xs = ca.MX.sym("x", f.nx)
+    tau = ca.MX.sym("tau")
+    vin = ca.interpolant("filter_drive", "linear", [t], np.asarray(v, dtype=float))(tau)
+    dae = {"x": xs, "t": tau, "ode": f.function(xs, vin)[0]}
+    integ = ca.integrator("filter", "cvodes", dae, float(t[0]), list(map(float, t[1:])),
+                          {"reltol": 1e-8, "abstol": 1e-10, "max_num_steps": 1000000,
+                           "max_step_size": float(np.min(np.diff(t)))})
+    xf = np.asarray(integ(x0=np.asarray(x0, dtype=float))["xf"]).T
+    return np.vstack([np.asarray(x0, dtype=float)[None, :], xf])

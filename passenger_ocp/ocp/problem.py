@@ -11,6 +11,7 @@ dataclass and is validated when it is created; the cross-checks that need the pl
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from collections.abc import Mapping, Sequence
@@ -20,7 +21,7 @@ import numpy as np
 from ..errors import InputShapeError, ParameterError, SignalError
 from ._checks import real
 from .objectives import ComfortObjective, Objective
-from .plants import Plant
+from .plants import AugmentedPlant, Plant
 from .result import ConstraintReport, ConstraintReports, DesignVerification, ScenarioVerification
 from .scenarios import Scenario
 
@@ -296,6 +297,16 @@ class DesignProblem:
                 raise ParameterError(f"constraint name {c.name!r} is used twice")
             cnames.add(c.name)
         object.__setattr__(self, "constraints", cons)
+
+    @functools.cached_property
+    def nlp_plant(self):
+        """The plant the transcriptions transcribe: :attr:`plant` itself, or an
+        :class:`~passenger_ocp.ocp.plants.AugmentedPlant` with the signal filters that the
+        objective declares (:meth:`Objective.signal_filters`, e.g. the ISO weightings of
+        :class:`~passenger_ocp.ocp.metrics.WeightedAcceleration`) appended to its state.
+        Verification always simulates :attr:`plant`."""
+        filters = self.objective.signal_filters(self.plant)
+        return AugmentedPlant(self.plant, filters) if filters else self.plant
 
     @property
     def variable_names(self):

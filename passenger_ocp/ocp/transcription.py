@@ -280,7 +280,7 @@ class TranscribedProblem:
         """``{'description', 'mismatch'}``: the optimizer's equilibrium ``values.x_eq``
         against the plant's exact one of ``design``."""
         pb = self.problem
-        x_exact = pb.plant.equilibrium_state(pb.parameters_with(design))
+        x_exact = pb.nlp_plant.equilibrium_state(pb.parameters_with(design))
         return {"description": self.equilibrium_description,
                 "mismatch": float(np.max(np.abs(x_exact - values.x_eq)))}
 
@@ -311,7 +311,7 @@ class TranscribedProblem:
         """``(t, values)`` of plant signal ``name`` in ``w`` on ``grid`` ('integrator': every
         state point; 'control': the nodes)."""
         pb = self.problem
-        plant = pb.plant
+        plant = pb.nlp_plant
         n = plant.resolve_signal(name)
         t, X = self.trajectory(w, block_index)
         if grid == "control":
@@ -367,7 +367,7 @@ class DesignBlock:
 
 def design_block(pb):
     """The :class:`DesignBlock` of the design problem ``pb``."""
-    plant = pb.plant
+    plant = pb.nlp_plant
     p0 = pb.initial_parameters()
     eqb = plant.equilibrium_block(p0)
     nd = len(pb.variables)
@@ -538,7 +538,7 @@ class TimeDomainTranscription(Transcription):
             raise ParameterError(f"{type(self).__name__} transcribes a DesignProblem, got "
                                  f"{type(problem).__name__}")
         tic = time.perf_counter()
-        pb, plant = problem, problem.plant
+        pb, plant = problem, problem.nlp_plant
         db = self.make_design_block(pb)
         thf = plant.theta_function()
         expr = pb.objective.expression(plant)
