@@ -319,3 +319,18 @@ def test_sampled_metrics_need_a_uniform_run():
     res = plant.simulate(sc, plant.p_nominal)
     with pytest.raises(SignalError, match="uniformly sampled"):
         WeightedAcceleration("seat_acc_z").evaluate(plant, res, plant.p_nominal, np.zeros(2))
+
+
+@pytest.mark.slow
+def test_frequency_domain_aw_multiplies_the_transfer_function_by_the_weighting():
+    """FrequencyDomain's expected a_w (the weighting filter inside the linearized plant)
+    against the sampled a_w of a 40 s exact nonlinear run on a realization of the road."""
+    from passenger_ocp.ocp import FrequencyDomain, random_road_scenario
+    from passenger_ocp.ocp.suspension import suspension_problem
+
+    road = random_road_scenario("B", speed=15.0, duration=40.0, seed=2)
+    pb = suspension_problem(scenarios=[road], objective=WeightedAcceleration("seat_acc_z"))
+    tp = FrequencyDomain(frequencies=100).build(pb)
+    fd = float(tp.evaluate(tp.w0).parts[0][0])
+    td = pb.verify()[road.name].parts["aw"]
+    assert fd == pytest.approx(td, rel=0.03)
