@@ -634,8 +634,8 @@ def lumbar_peak_constraints(limit, signals=LUMBAR_SIGNALS):
 
     Example
     -------
-    >>> [c.name for c in lumbar_peak_constraints(300.0, ["L5S1_axial_force"])]
-    ['L5S1_axial_force_dev']
+    >>> lumbar_peak_constraints(300.0, ["L5S1_axial_force"])[0].name
+    'L5S1_axial_force_dev'
     """
     lim = real("lumbar force limit", limit)
     if not lim > 0:
