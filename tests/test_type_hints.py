@@ -41,7 +41,6 @@ MODULES = (
 #: Modules (where the callables are defined) not annotated yet: skipped, listed explicitly.
 #: ``passenger_ocp.ocp`` and ``passenger_ocp.control`` are outside this test altogether.
 NOT_YET_ANNOTATED = (
-    "vehicle.halfcar", "vehicle.parameters", "vehicle.roads", "vehicle.simulation",
     "passenger_ocp.model", "passenger_ocp.parameters", "passenger_ocp.names",
     "passenger_ocp.linear", "passenger_ocp.frequency", "passenger_ocp.coupling",
     "passenger_ocp.conditions", "passenger_ocp.postural", "passenger_ocp.validity",
@@ -112,7 +111,8 @@ CALLABLES = _callables()
 def test_walk_finds_the_public_api():
     names = {q for q, _ in CALLABLES}
     # a few anchors in each package: the walk did not come back (nearly) empty
-    for anchor in ("ridecore.response:TimeResponse.save", "ridecore.model:finite_number"):
+    for anchor in ("ridecore.response:TimeResponse.save", "ridecore.model:finite_number",
+                   "vehicle.halfcar:HalfCar.simulate", "vehicle.roads:from_csv"):
         assert anchor in names
     assert len(CALLABLES) > 30
 

@@ -51,9 +51,11 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Mapping, Sequence
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ridecore.actuators import ActuatorLimits, ActuatorSet
 from ridecore.errors import EquilibriumError, InputShapeError, ParameterError, SolverError
@@ -226,8 +228,10 @@ class HalfCar(DynamicModel):
 
     name = "halfcar"
 
-    def __init__(self, params=None, *, smooth=1e-3, smooth_velocity=0.0, road=None,
-                 actuators=None):
+    def __init__(self, params: HalfCarParameters | None = None, *, smooth: float = 1e-3,
+                 smooth_velocity: float = 0.0, road: RoadProfile | None = None,
+                 actuators: Sequence[str] | Mapping[str, ActuatorLimits | None] | None = None
+                 ) -> None:
         if params is None:
             params = HalfCarParameters()
         if not isinstance(params, HalfCarParameters):
@@ -366,7 +370,8 @@ class HalfCar(DynamicModel):
         return xdot, y
 
     # ---- default vectors -------------------------------------------------------------------
-    def x0(self, *, speed=0.0, distance=0.0, **states):
+    def x0(self, *, speed: float = 0.0, distance: float = 0.0,
+           **states: float) -> np.ndarray:
         """A state vector at static equilibrium on a level road with the given speed (m/s)
         and distance (m).
 
@@ -381,7 +386,7 @@ class HalfCar(DynamicModel):
             x[self.state_index(n)] = finite_number(n, val)
         return x
 
-    def u0(self, **inputs):
+    def u0(self, **inputs: float) -> np.ndarray:
         """An input vector, zero except the inputs set by name (SignalError if unknown)."""
         u = np.zeros(self.nu)
         for n, val in inputs.items():
@@ -389,7 +394,9 @@ class HalfCar(DynamicModel):
         return u
 
     # ---- equilibrium ---------------------------------------------------------------------
-    def equilibrium(self, p=None, *, speed=0.0, distance=0.0, tol=1e-10, max_iter=20):
+    def equilibrium(self, p: ArrayLike | None = None, *, speed: float = 0.0,
+                    distance: float = 0.0, tol: float = 1e-10,
+                    max_iter: int = 20) -> EquilibriumPoint:
         """Static equilibrium at constant ``speed`` with the front axle at ``distance``.
 
         On a level road (or without a built-in road) it is ``x0(speed, distance)``: the
@@ -437,9 +444,13 @@ class HalfCar(DynamicModel):
         return EquilibriumPoint(x, u, res, self.evaluate_outputs(x, u, p), it, self.state_names)
 
     # ---- simulation ------------------------------------------------------------------------
-    def simulate(self, *, speed=10.0, t=None, t_end=None, dt=0.005, start=0.0, x0=None,
-                 inputs=None, p=None, smooth=False, rtol=1e-8, atol=1e-10, max_step=None,
-                 max_num_steps=100000, max_restarts=200):
+    def simulate(self, *, speed: float | tuple[ArrayLike, ArrayLike] = 10.0,
+                 t: ArrayLike | None = None, t_end: float | None = None, dt: float = 0.005,
+                 start: float = 0.0, x0: Mapping[str, float] | None = None,
+                 inputs: Mapping[str, ArrayLike] | None = None, p: ArrayLike | None = None,
+                 smooth: bool = False, rtol: float = 1e-8, atol: float = 1e-10,
+                 max_step: float | None = None, max_num_steps: int = 100000,
+                 max_restarts: int = 200) -> TimeResponse:
         """Simulate the half-car over its road with CVODES.
 
         Parameters
@@ -516,7 +527,7 @@ class HalfCar(DynamicModel):
         bounds = [0, *change.tolist(), t.size - 1]
         if len(bounds) - 1 > max_restarts:
             bounds = [0, t.size - 1]
-        X = [xinit[None, :]]
+        Xs = [xinit[None, :]]
         xk = xinit
         nsteps = 0
         tic = time.perf_counter()
@@ -530,10 +541,10 @@ class HalfCar(DynamicModel):
                                   f"{exc}", status=str(exc)) from exc
             nsteps += int(integ.stats().get("nsteps", 0))
             seg = np.asarray(sol["xf"]).T
-            X.append(seg)
+            Xs.append(seg)
             xk = seg[-1]
         wall = time.perf_counter() - tic
-        X = np.vstack(X)
+        X = np.vstack(Xs)
         g = self.outputs_smooth if smooth else self.outputs
         Y = np.asarray(g.map(t.size)(X.T, U.T, pv)).T
         return TimeResponse(t, X, U, Y, state_names=self.state_names,
@@ -548,7 +559,7 @@ class HalfCar(DynamicModel):
                 f"road={self.road!r})")
 
 
-def time_grid(t, t_end, dt):
+def time_grid(t: ArrayLike | None, t_end: float | None, dt: float) -> np.ndarray:
     """The simulation time grid from ``t`` or ``t_end``/``dt`` (s); InputShapeError when
     neither or both are given or they are not valid."""
     if t is not None:
@@ -570,7 +581,9 @@ def time_grid(t, t_end, dt):
     return np.linspace(0.0, n * dt, n + 1) if n >= 1 else np.array([0.0, float(t_end)])
 
 
-def input_history(t, speed, inputs, nu, index):
+def input_history(t: np.ndarray, speed: float | tuple[ArrayLike, ArrayLike],
+                  inputs: Mapping[str, ArrayLike] | None, nu: int,
+                  index: Callable[[str], int]) -> tuple[np.ndarray, float]:
     """The input history of a drive on the grid ``t``: ``(U (N, nu), initial speed)``.
 
     Parameters

@@ -42,6 +42,7 @@ import dataclasses
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ridecore.errors import ParameterError
 
@@ -155,17 +156,17 @@ class HalfCarParameters:
 
     # ---- names, dict, variants -------------------------------------------------------------
     @classmethod
-    def field_names(cls):
+    def field_names(cls) -> tuple[str, ...]:
         """Names of all fields, in declaration order (= :meth:`vector_names`)."""
         return tuple(f.name for f in dataclasses.fields(cls))
 
     @classmethod
-    def describe(cls):
+    def describe(cls) -> list[tuple[str, str, str, str, str]]:
         """Rows ``(name, symbol, unit, source, doc)``, one per field."""
         return [(f.name, f.metadata["symbol"], f.metadata["unit"], f.metadata["source"],
                  f.metadata["doc"]) for f in dataclasses.fields(cls)]
 
-    def replace(self, **changes):
+    def replace(self, **changes: float) -> HalfCarParameters:
         """Return a copy with the named fields changed.
 
         Raises
@@ -180,30 +181,30 @@ class HalfCarParameters:
                                  f"valid names are: {', '.join(valid)}")
         return dataclasses.replace(self, **changes)
 
-    def to_dict(self):
+    def to_dict(self) -> dict[str, float]:
         """Plain ``{name: value}`` of every field."""
         return {n: getattr(self, n) for n in self.field_names()}
 
-    def without_damping(self):
+    def without_damping(self) -> HalfCarParameters:
         """The same vehicle with suspension and tyre damping set to zero."""
         return self.replace(c_f=0.0, c_r=0.0, c_tf=0.0, c_tr=0.0)
 
     # ---- the parameter vector p ------------------------------------------------------------
     @classmethod
-    def vector_names(cls):
+    def vector_names(cls) -> tuple[str, ...]:
         """Names of the entries of the numeric parameter vector ``p`` of the model."""
         return cls.field_names()
 
-    def vector(self):
+    def vector(self) -> np.ndarray:
         """The numeric parameter vector ``p`` (float array, order of :meth:`vector_names`)."""
         return np.array([getattr(self, n) for n in self.field_names()], dtype=float)
 
     @classmethod
-    def units(cls):
+    def units(cls) -> dict[str, str]:
         """``{name: unit}`` of every entry of the parameter vector."""
         return {f.name: f.metadata["unit"] for f in dataclasses.fields(cls)}
 
-    def from_vector(self, p):
+    def from_vector(self, p: ArrayLike) -> HalfCarParameters:
         """Parameters whose :meth:`vector` is ``p``.
 
         Raises
@@ -211,24 +212,25 @@ class HalfCarParameters:
         ParameterError
             If ``p`` has the wrong length or holds an invalid value.
         """
-        p = np.asarray(p, dtype=float).ravel()
+        pv = np.asarray(p, dtype=float).ravel()
         names = self.field_names()
-        if p.size != len(names):
-            raise ParameterError(f"parameter vector must have {len(names)} entries, got {p.size}")
-        return self.replace(**dict(zip(names, map(float, p))))
+        if pv.size != len(names):
+            raise ParameterError(f"parameter vector must have {len(names)} entries, "
+                                 f"got {pv.size}")
+        return self.replace(**dict(zip(names, map(float, pv))))
 
     # ---- derived values -------------------------------------------------------------------
     @property
-    def wheelbase(self):
+    def wheelbase(self) -> float:
         """Wheelbase ``a + b`` in m."""
         return self.a + self.b
 
     @property
-    def total_mass(self):
+    def total_mass(self) -> float:
         """Sprung plus unsprung mass in kg."""
         return self.m_s + self.m_uf + self.m_ur
 
-    def static_loads(self):
+    def static_loads(self) -> dict[str, float]:
         """Static loads at rest on level ground, in N.
 
         Returns
@@ -243,7 +245,8 @@ class HalfCarParameters:
         return {"susp_f": sf, "susp_r": sr,
                 "tyre_f": sf + self.m_uf * self.g, "tyre_r": sr + self.m_ur * self.g}
 
-    def with_seat_mass(self, mass, *, x=None, z=None):
+    def with_seat_mass(self, mass: float, *, x: float | None = None,
+                       z: float | None = None) -> HalfCarParameters:
         """Rigidly add a point mass to the sprung mass (e.g. a passenger and seat).
 
         The combined body has mass ``m_s + mass``, a shifted CG and the pitch inertia

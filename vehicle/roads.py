@@ -36,8 +36,14 @@ Units: metres throughout; spatial frequency n in cycles/m; G_d in m^3 (m^2 per c
 from __future__ import annotations
 
 import math
+import os
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ridecore.errors import InputShapeError, ParameterError
 
@@ -103,12 +109,12 @@ class RoadProfile:
     sample_spacing = 0.01
 
     # ---- to be implemented ---------------------------------------------------------------
-    def expression(self, s):
+    def expression(self, s: ca.SX | ca.MX) -> ca.SX | ca.MX:
         """Elevation as a CasADi expression of the symbolic distance ``s`` (SX or MX), m."""
         raise NotImplementedError
 
     @property
-    def extent(self):
+    def extent(self) -> tuple[float, float]:
         """``(s_min, s_max)`` in m: the profile is constant outside this interval."""
         raise NotImplementedError
 
@@ -126,15 +132,15 @@ class RoadProfile:
             object.__setattr__(self, "_fns", fns)
         return fns
 
-    def casadi_elevation(self):
+    def casadi_elevation(self) -> ca.Function:
         """The elevation as ``ca.Function('road_z', [s], [z], ['s'], ['z'])`` (m -> m)."""
         return self._functions()[0]
 
-    def casadi_slope(self):
+    def casadi_slope(self) -> ca.Function:
         """The slope as ``ca.Function('road_slope', [s], [dzds], ['s'], ['dzds'])`` (-)."""
         return self._functions()[1]
 
-    def casadi_curvature(self):
+    def casadi_curvature(self) -> ca.Function:
         """d^2z/ds^2 as ``ca.Function('road_curvature', [s], [d2zds2], ...)`` (1/m)."""
         return self._functions()[2]
 
@@ -149,15 +155,15 @@ class RoadProfile:
         out = np.asarray(fn(arr.reshape(1, -1))).reshape(arr.shape)
         return float(out) if out.ndim == 0 else out
 
-    def elevation(self, s):
+    def elevation(self, s: ArrayLike) -> float | np.ndarray:
         """Elevation z(s) in m for a scalar or array of distances s in m."""
         return self._eval(self._functions()[0], s)
 
-    def slope(self, s):
+    def slope(self, s: ArrayLike) -> float | np.ndarray:
         """Slope dz/ds (-) at distances s in m."""
         return self._eval(self._functions()[1], s)
 
-    def curvature(self, s):
+    def curvature(self, s: ArrayLike) -> float | np.ndarray:
         """Second derivative d^2z/ds^2 (1/m) at distances s in m."""
         return self._eval(self._functions()[2], s)
 
@@ -165,18 +171,18 @@ class RoadProfile:
 
     # ---- samples -------------------------------------------------------------------------
     @property
-    def x(self):
+    def x(self) -> np.ndarray:
         """Sample distances in m (the data of a sampled profile, else a fine grid)."""
         lo, hi = self.extent
         n = max(int(math.ceil((hi - lo) / self.sample_spacing)) + 1, 2)
         return np.linspace(lo, hi, n)
 
     @property
-    def z(self):
+    def z(self) -> np.ndarray:
         """Elevations in m at :attr:`x`."""
         return np.asarray(self.elevation(self.x), dtype=float)
 
-    def sampled(self, x):
+    def sampled(self, x: ArrayLike) -> SampledProfile:
         """A :class:`SampledProfile` of this profile at the distances ``x`` (m)."""
         x = np.asarray(x, dtype=float)
         return SampledProfile(x, self.elevation(x))
@@ -202,8 +208,10 @@ class CombinedProfile(RoadProfile):
         The profiles whose elevations are added.
     """
 
-    def __init__(self, *parts):
-        flat = []
+    parts: tuple[RoadProfile, ...]
+
+    def __init__(self, *parts: RoadProfile) -> None:
+        flat: list[RoadProfile] = []
         for p in parts:
             if not isinstance(p, RoadProfile):
                 raise InputShapeError(f"CombinedProfile parts must be RoadProfile, got {p!r}")
@@ -212,20 +220,20 @@ class CombinedProfile(RoadProfile):
             raise InputShapeError("CombinedProfile needs at least one profile")
         self.parts = tuple(flat)
 
-    def expression(self, s):
-        out = 0
+    def expression(self, s: ca.SX | ca.MX) -> ca.SX | ca.MX:
+        out: Any = 0
         for p in self.parts:
             out = out + p.expression(s)
         return out
 
     @property
-    def extent(self):
+    def extent(self) -> tuple[float, float]:
         lo = min(p.extent[0] for p in self.parts)
         hi = max(p.extent[1] for p in self.parts)
         return lo, hi
 
     @property
-    def x(self):
+    def x(self) -> np.ndarray:
         xs = [p.x for p in self.parts]
         return np.unique(np.concatenate(xs))
 
@@ -236,14 +244,14 @@ class CombinedProfile(RoadProfile):
 class FlatRoad(RoadProfile):
     """A level road at elevation ``height`` (m, default 0)."""
 
-    def __init__(self, height=0.0):
+    def __init__(self, height: float = 0.0) -> None:
         self.height = _real("height", height)
 
-    def expression(self, s):
+    def expression(self, s: ca.SX | ca.MX) -> ca.SX | ca.MX:
         return self.height + 0 * s
 
     @property
-    def extent(self):
+    def extent(self) -> tuple[float, float]:
         return 0.0, 1.0
 
     def __repr__(self):
@@ -254,7 +262,7 @@ class FlatRoad(RoadProfile):
 # Sampled profiles
 # ------------------------------------------------------------------------------------------------
 
-def _check_samples(x, z):
+def _check_samples(x: ArrayLike, z: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     x = np.asarray(x, dtype=float)
     z = np.asarray(z, dtype=float)
     if x.ndim != 1 or z.ndim != 1 or x.shape != z.shape:
@@ -298,29 +306,29 @@ class SampledProfile(RoadProfile):
         For unequal lengths, fewer than 4 samples, non-finite values or unsorted x.
     """
 
-    def __init__(self, x, z):
-        x, z = _check_samples(x, z)
-        x.setflags(write=False)
-        z.setflags(write=False)
-        self._x, self._z = x, z
-        self._interp = None
+    def __init__(self, x: ArrayLike, z: ArrayLike) -> None:
+        xs, zs = _check_samples(x, z)
+        xs.setflags(write=False)
+        zs.setflags(write=False)
+        self._x, self._z = xs, zs
+        self._interp: ca.Function | None = None
 
-    def expression(self, s):
+    def expression(self, s: ca.SX | ca.MX) -> ca.SX | ca.MX:
         if self._interp is None:   # built on first use (0.2 s for 40 000 samples)
             self._interp = ca.interpolant("road", "bspline", [self._x], self._z,
                                           {"lookup_mode": ["binary"]})
         return self._interp(_clamp(s, float(self._x[0]), float(self._x[-1])))
 
     @property
-    def extent(self):
+    def extent(self) -> tuple[float, float]:
         return float(self._x[0]), float(self._x[-1])
 
     @property
-    def x(self):
+    def x(self) -> np.ndarray:
         return self._x
 
     @property
-    def z(self):
+    def z(self) -> np.ndarray:
         return self._z
 
     def __repr__(self):
@@ -349,12 +357,14 @@ class RandomProfile(SampledProfile):
         ISO 8608 class letter where made by :func:`iso8608`.
     """
 
-    def __init__(self, x, z, *, gd_n0, waviness, n0, band, seed, road_class=None):
+    def __init__(self, x: ArrayLike, z: ArrayLike, *, gd_n0: float, waviness: float, n0: float,
+                 band: tuple[float, float], seed: int | None,
+                 road_class: str | None = None) -> None:
         super().__init__(x, z)
         self.gd_n0, self.waviness, self.n0 = gd_n0, waviness, n0
         self.band, self.seed, self.road_class = band, seed, road_class
 
-    def target_psd(self, n):
+    def target_psd(self, n: ArrayLike) -> np.ndarray:
         """Target one-sided displacement PSD G_d(n) in m^3 at spatial frequencies n (cycles/m)."""
         n = np.asarray(n, dtype=float)
         with np.errstate(divide="ignore"):
@@ -367,7 +377,7 @@ class RandomProfile(SampledProfile):
                 f"length={self._x[-1] - self._x[0]:g} m, seed={self.seed!r})")
 
 
-def iso8608_gd(road_class):
+def iso8608_gd(road_class: str) -> float:
     """G_d(n0) in m^3 of an ISO 8608 class (geometric mean of the class).
 
     Parameters
@@ -387,8 +397,10 @@ def iso8608_gd(road_class):
     return ISO8608_CLASSES[key]
 
 
-def random_profile(gd_n0, *, length, seed, waviness=2.0, n0=ISO8608_N0, dx=0.05,
-                   band=(0.011, 2.83), road_class=None):
+def random_profile(gd_n0: float, *, length: float, seed: int, waviness: float = 2.0,
+                   n0: float = ISO8608_N0, dx: float = 0.05,
+                   band: Sequence[float] = (0.011, 2.83),
+                   road_class: str | None = None) -> RandomProfile:
     """A random road profile of PSD ``G_d(n) = gd_n0 (n/n0)^-waviness``.
 
     Generation: inverse FFT of a spectrum with deterministic amplitudes
@@ -459,7 +471,8 @@ def random_profile(gd_n0, *, length, seed, waviness=2.0, n0=ISO8608_N0, dx=0.05,
                          seed=int(seed), road_class=road_class)
 
 
-def iso8608(road_class, *, length, seed, dx=0.05, waviness=2.0, band=(0.011, 2.83)):
+def iso8608(road_class: str, *, length: float, seed: int, dx: float = 0.05,
+            waviness: float = 2.0, band: Sequence[float] = (0.011, 2.83)) -> RandomProfile:
     """An ISO 8608 random road of class ``'A'`` ... ``'H'``.
 
     Uses the class geometric mean of G_d(n0) at n0 = 0.1 cycles/m (A = 16e-6 m^3, x4 per
@@ -496,17 +509,17 @@ class CosineBump(RoadProfile):
         Bump height h in m (> 0 bump; a negative value gives a dip).
     """
 
-    def __init__(self, *, start, length, height):
+    def __init__(self, *, start: float, length: float, height: float) -> None:
         self.start = _real("start", start)
         self.length = _real("length", length, kind="pos")
         self.height = _real("height", height)
 
-    def expression(self, s):
+    def expression(self, s: ca.SX | ca.MX) -> ca.SX | ca.MX:
         u = _clamp((s - self.start) / self.length, 0.0, 1.0)
         return 0.5 * self.height * (1.0 - ca.cos(2.0 * math.pi * u))
 
     @property
-    def extent(self):
+    def extent(self) -> tuple[float, float]:
         return self.start, self.start + self.length
 
     def __repr__(self):
@@ -530,7 +543,8 @@ class CircularHump(RoadProfile):
         Height h in m at the centre (default 0.1, 0 < h <= L/2).
     """
 
-    def __init__(self, *, start, length=3.7, height=0.1):
+    def __init__(self, *, start: float, length: float = 3.7,
+                 height: float = 0.1) -> None:
         self.start = _real("start", start)
         self.length = _real("length", length, kind="pos")
         self.height = _real("height", height, kind="pos")
@@ -539,14 +553,14 @@ class CircularHump(RoadProfile):
                                  f"({0.5 * self.length!r})")
         self.radius = (0.25 * self.length ** 2 + self.height ** 2) / (2.0 * self.height)
 
-    def expression(self, s):
+    def expression(self, s: ca.SX | ca.MX) -> ca.SX | ca.MX:
         c = self.start + 0.5 * self.length
         u = _clamp(s - c, -0.5 * self.length, 0.5 * self.length)
         R = self.radius
         return ca.sqrt(ca.fmax(R * R - u * u, 0.0)) - (R - self.height)
 
     @property
-    def extent(self):
+    def extent(self) -> tuple[float, float]:
         return self.start, self.start + self.length
 
     def __repr__(self):
@@ -579,7 +593,8 @@ class Table(RoadProfile):
         (continuous slope).
     """
 
-    def __init__(self, *, start, ramp_length, plateau_length, height, ramp="linear"):
+    def __init__(self, *, start: float, ramp_length: float, plateau_length: float,
+                 height: float, ramp: str = "linear") -> None:
         self.start = _real("start", start)
         self.ramp_length = _real("ramp_length", ramp_length, kind="pos")
         self.plateau_length = _real("plateau_length", plateau_length, kind="nonneg")
@@ -588,14 +603,14 @@ class Table(RoadProfile):
             raise ParameterError(f"'ramp' must be 'linear' or 'cosine', got {ramp!r}")
         self.ramp = ramp
 
-    def expression(self, s):
+    def expression(self, s: ca.SX | ca.MX) -> ca.SX | ca.MX:
         r = self.ramp_length
         up = _clamp((s - self.start) / r, 0.0, 1.0)
         down = _clamp((s - self.start - r - self.plateau_length) / r, 0.0, 1.0)
         return self.height * (_ramp(up, self.ramp) - _ramp(down, self.ramp))
 
     @property
-    def extent(self):
+    def extent(self) -> tuple[float, float]:
         return self.start, self.start + 2.0 * self.ramp_length + self.plateau_length
 
     def __repr__(self):
@@ -622,7 +637,8 @@ class Pothole(Table):
         Length of each edge transition in m (default 0.05).
     """
 
-    def __init__(self, *, start, length, depth, edge=0.05):
+    def __init__(self, *, start: float, length: float, depth: float,
+                 edge: float = 0.05) -> None:
         length = _real("length", length, kind="pos")
         depth = _real("depth", depth, kind="pos")
         edge = _real("edge", edge, kind="pos")
@@ -715,9 +731,8 @@ def _parse_rows(path, text, delimiter, ci, cj, scale, progress):
     return xs[:m], zs[:m], lineno[:m]
 
 
-def _regular_file(path):
+def _regular_file(path: str | os.PathLike[str]) -> Path:
     import stat
-    from pathlib import Path
 
     path = Path(path)
     try:
@@ -741,8 +756,9 @@ def _stderr_progress(path):
     return report
 
 
-def from_csv(path, *, delimiter=None, columns=(0, 1), scale=1.0, spacing=None,
-             progress=None):
+def from_csv(path: str | os.PathLike[str], *, delimiter: str | None = None,
+             columns: Sequence[int] = (0, 1), scale: float = 1.0, spacing: float | None = None,
+             progress: Callable[[int, int], object] | bool | None = None) -> SampledProfile:
     """Read a :class:`SampledProfile` from a CSV file of distance and elevation.
 
     The samples must be finite, strictly increasing in distance, at least
@@ -784,7 +800,7 @@ def from_csv(path, *, delimiter=None, columns=(0, 1), scale=1.0, spacing=None,
     ParameterError
         If the file is missing, not a regular file or too large.
     """
-    path = _regular_file(path)
+    file = _regular_file(path)
     scale = _real("scale", scale, kind="pos")
     if spacing is not None:
         spacing = _real("spacing", spacing, kind="pos")
@@ -796,43 +812,43 @@ def from_csv(path, *, delimiter=None, columns=(0, 1), scale=1.0, spacing=None,
         raise InputShapeError(f"'columns' must be two column indices, got {columns!r}") from None
     if ci < 0 or cj < 0:
         raise InputShapeError(f"'columns' must be non-negative indices, got {columns!r}")
-    if progress is True or (progress is None and path.stat().st_size > PROGRESS_BYTES):
-        progress = _stderr_progress(path)
+    if progress is True or (progress is None and file.stat().st_size > PROGRESS_BYTES):
+        progress = _stderr_progress(file)
     elif progress is False:
         progress = None
     try:
-        text = path.read_bytes().decode("utf-8")
+        text = file.read_bytes().decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise InputShapeError(f"{path}: not UTF-8 text (byte {exc.start})") from None
-    x, z, lineno = _parse_rows(path, text, delimiter, ci, cj, scale, progress)
+        raise InputShapeError(f"{file}: not UTF-8 text (byte {exc.start})") from None
+    x, z, lineno = _parse_rows(file, text, delimiter, ci, cj, scale, progress)
     if x.size < _MIN_POINTS:
-        raise InputShapeError(f"{path}: a profile needs at least {_MIN_POINTS} samples, "
+        raise InputShapeError(f"{file}: a profile needs at least {_MIN_POINTS} samples, "
                               f"got {x.size}")
     for arr, what, limit in ((x, "distance", MAX_DISTANCE), (z, "elevation", MAX_ELEVATION)):
         bad = np.flatnonzero(~np.isfinite(arr))
         if bad.size:
-            raise InputShapeError(f"{path}:{lineno[bad[0]]}: {what} is not finite "
+            raise InputShapeError(f"{file}:{lineno[bad[0]]}: {what} is not finite "
                                   f"({bad.size} non-finite samples)")
         bad = np.flatnonzero(np.abs(arr) > limit)
         if bad.size:
-            raise InputShapeError(f"{path}:{lineno[bad[0]]}: {what} {arr[bad[0]]:.6g} m is "
+            raise InputShapeError(f"{file}:{lineno[bad[0]]}: {what} {arr[bad[0]]:.6g} m is "
                                   f"beyond the limit of {limit:g} m")
     dx = np.diff(x)
     bad = np.flatnonzero(dx <= 0.0)
     if bad.size:
-        raise InputShapeError(f"{path}:{lineno[bad[0] + 1]}: distances must be strictly "
+        raise InputShapeError(f"{file}:{lineno[bad[0] + 1]}: distances must be strictly "
                               f"increasing ({x[bad[0]]:.9g} m is followed by "
                               f"{x[bad[0] + 1]:.9g} m)")
     bad = np.flatnonzero(dx < MIN_SPACING)
     if bad.size:
-        raise InputShapeError(f"{path}:{lineno[bad[0] + 1]}: samples {dx[bad[0]]:.3g} m apart; "
+        raise InputShapeError(f"{file}:{lineno[bad[0] + 1]}: samples {dx[bad[0]]:.3g} m apart; "
                               f"the smallest spacing is {MIN_SPACING:g} m")
     slope = np.abs(np.diff(z)) / dx
     bad = np.flatnonzero(slope > MAX_SLOPE)
     if bad.size:
         i = bad[0]
         raise InputShapeError(
-            f"{path}:{lineno[i + 1]}: a step of {z[i + 1] - z[i]:.4g} m over {dx[i]:.4g} m "
+            f"{file}:{lineno[i + 1]}: a step of {z[i + 1] - z[i]:.4g} m over {dx[i]:.4g} m "
             f"(slope {slope[i]:.3g}) is steeper than the limit {MAX_SLOPE:g}; give the step "
             "as a ramp at least as long as it is high")
     length = x[-1] - x[0]

@@ -15,7 +15,10 @@ True
 
 from __future__ import annotations
 
+from typing import Any
+
 from ridecore.errors import InputShapeError
+from ridecore.response import TimeResponse
 
 from .halfcar import HalfCar
 from .parameters import HalfCarParameters
@@ -24,7 +27,8 @@ from .roads import RoadProfile
 __all__ = ["simulate"]
 
 
-def simulate(road=None, *, params=None, model=None, **options):
+def simulate(road: RoadProfile | None = None, *, params: HalfCarParameters | None = None,
+             model: HalfCar | None = None, **options: Any) -> TimeResponse:
     """Simulate the half-car over a road with CVODES.
 
     Parameters
