@@ -36,8 +36,12 @@ import subprocess
 import tempfile
 import time
 import warnings
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import casadi as ca
+import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import PassengerOCPError
 
@@ -51,14 +55,14 @@ _log = logging.getLogger("passenger_ocp")
 FLAGS = ("-O1", "-fPIC", "-shared")
 
 _FORMAT = 1            # bump when the generated library's contents change
-_loaded = {}           # library path -> casadi.Function (one load per process)
+_loaded: dict[str, ca.Function] = {}   # library path -> Function (one load per process)
 
 
 class CompilerUnavailableError(PassengerOCPError, RuntimeError):
     """No working C compiler to build a compiled function."""
 
 
-def cache_dir():
+def cache_dir() -> str:
     """The directory holding compiled libraries (created on demand)."""
     d = os.environ.get("PASSENGER_OCP_CACHE")
     if not d:
@@ -68,7 +72,7 @@ def cache_dir():
     return d
 
 
-def compiler():
+def compiler() -> str | None:
     """Path of the C compiler (``$CC``, else ``gcc``, else ``cc``), or None."""
     for cc in (os.environ.get("CC"), "gcc", "cc"):
         if cc and shutil.which(cc):
@@ -84,7 +88,9 @@ def _key(fn, jacobian):
     return h.hexdigest()[:20]
 
 
-def call_numeric(fn, inputs, outputs=None):
+def call_numeric(fn: ca.Function, inputs: Mapping[str | int, ArrayLike],
+                 outputs: Sequence[str | int] | None = None
+                 ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     """Evaluate a CasADi function on numpy arrays through its buffer interface.
 
     ``fn(...)`` converts every argument to a :class:`casadi.DM` and every result back, which
@@ -93,6 +99,8 @@ def call_numeric(fn, inputs, outputs=None):
 
     Parameters
     ----------
+    fn : casadi.Function
+        The function to evaluate.
     inputs : mapping of str or int to array_like
         Values of the dense inputs by name or index, each with as many entries as the
         input (a matrix in CasADi's orientation, rows x columns; a vector for a column).
@@ -125,8 +133,6 @@ def call_numeric(fn, inputs, outputs=None):
     >>> out["y"].ravel().tolist()
     [2.0, 4.0]
     """
-    import numpy as np
-
     buf, trigger = fn.buffer()
     keep = []
     for key, value in inputs.items():
@@ -160,10 +166,10 @@ def call_numeric(fn, inputs, outputs=None):
     return results, _buffer_stats(buf)
 
 
-_MAPS = collections.OrderedDict()     # (id(fn), n) -> (fn, mapped fn); fn kept alive
+_MAPS: collections.OrderedDict = collections.OrderedDict()  # (id(fn), n) -> (fn, mapped fn)
 
 
-def outputs_over(fn, X, U, p):
+def outputs_over(fn: ca.Function, X: np.ndarray, U: np.ndarray, p: ArrayLike) -> np.ndarray:
     """``fn(x, u, p)`` at every sample of a trajectory, in one call of compiled code.
 
     Parameters
@@ -211,7 +217,7 @@ def _buffer_stats(buf):
         return {}
 
 
-def compiled_or_none(fn, *, stacklevel=2):
+def compiled_or_none(fn: ca.Function, *, stacklevel: int = 2) -> ca.Function | None:
     """:func:`compiled` ``(fn)``, or None with a :class:`RuntimeWarning` when no C compiler
     is available (the fallback of ``simulate(..., compiled=True)``: the caller then uses
     CasADi's virtual machine). ``stacklevel`` is passed to :func:`warnings.warn`, counted
@@ -224,7 +230,7 @@ def compiled_or_none(fn, *, stacklevel=2):
         return None
 
 
-def compiled(fn, *, jacobian=True):
+def compiled(fn: ca.Function, *, jacobian: bool = True) -> ca.Function:
     """A compiled copy of the CasADi function ``fn`` (and of its Jacobian).
 
     Parameters

@@ -38,14 +38,22 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import weakref
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
+from typing import TYPE_CHECKING, Literal, overload
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import EquilibriumError, InputShapeError, SignalError, SolverError
 from .names import BACKREST_CONTACTS, CONTACTS, MUSCLES, output_names, state_names
+
+if TYPE_CHECKING:
+    import control
+
+    from .model import Equilibrium, PassengerModel
 
 __all__ = [
     "linearize",
@@ -83,10 +91,10 @@ _OIDX = {n: i for i, n in enumerate(output_names)}
 _ONE_SIDED = CONTACTS + MUSCLES
 _Q_STATE = {"cushion": "cushion_q", **{c: f"{c}_q" for c in BACKREST_CONTACTS},
             **{m: f"{m}_q" for m in MUSCLES}}
-_JAC_CACHE = weakref.WeakKeyDictionary()
+_JAC_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def one_sided_states():
+def one_sided_states() -> dict[str, str]:
     """Map every one-sided element (contact or muscle) to its deformation state name.
 
     Returns
@@ -133,7 +141,7 @@ class LinearizationInfo:
         was given.
     """
 
-    operating_point: object
+    operating_point: control.OperatingPoint
     input_names: tuple
     output_names: tuple
     full_state_names: tuple
@@ -144,12 +152,12 @@ class LinearizationInfo:
     equilibrium: object = None
 
     @property
-    def x0(self):
+    def x0(self) -> np.ndarray:
         """The operating state (``operating_point.states``)."""
         return self.operating_point.states
 
     @property
-    def y0(self):
+    def y0(self) -> np.ndarray:
         """The selected outputs at the operating point (``operating_point.outputs``)."""
         return self.operating_point.outputs
 
@@ -335,8 +343,24 @@ def _reduce_zero_modes(A, B, C, *, tol):
 # ----------------------------------------------------------------------------------
 # public API
 # ----------------------------------------------------------------------------------
-def linearize(model, eq=None, *, p=None, minimal=False, inputs="velocity", outputs=None,
-              engaged=None, zero_tol=1e-10, return_info=False):
+@overload
+def linearize(model: PassengerModel, eq: Equilibrium | ArrayLike | None = ..., *,
+              p: ArrayLike | None = ..., minimal: bool = ...,
+              inputs: str | Sequence[str] = ..., outputs: Sequence[str] | None = ...,
+              engaged: Collection[str] | None = ..., zero_tol: float = ...,
+              return_info: Literal[False] = ...) -> control.StateSpace: ...
+@overload
+def linearize(model: PassengerModel, eq: Equilibrium | ArrayLike | None = ..., *,
+              p: ArrayLike | None = ..., minimal: bool = ...,
+              inputs: str | Sequence[str] = ..., outputs: Sequence[str] | None = ...,
+              engaged: Collection[str] | None = ..., zero_tol: float = ...,
+              return_info: Literal[True]) -> tuple[control.StateSpace, LinearizationInfo]: ...
+def linearize(model: PassengerModel, eq: Equilibrium | ArrayLike | None = None, *,
+              p: ArrayLike | None = None, minimal: bool = False,
+              inputs: str | Sequence[str] = "velocity", outputs: Sequence[str] | None = None,
+              engaged: Collection[str] | None = None, zero_tol: float = 1e-10,
+              return_info: bool = False
+              ) -> control.StateSpace | tuple[control.StateSpace, LinearizationInfo]:
     """Linearize the passenger model at its static equilibrium with exact Jacobians.
 
     Parameters
@@ -503,7 +527,8 @@ def linearize(model, eq=None, *, p=None, minimal=False, inputs="velocity", outpu
     return sys, info
 
 
-def save_mat(sys, path, info=None):
+def save_mat(sys: control.StateSpace, path: str | os.PathLike[str],
+             info: LinearizationInfo | None = None) -> None:
     """Export a linear model to a MATLAB ``.mat`` file.
 
     Parameters

@@ -22,9 +22,12 @@ import dataclasses
 import math
 import time
 import warnings
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ridecore.actuators import ActuatorLimits, ActuatorSet
 from ridecore.model import DynamicModel, EquilibriumPoint
@@ -41,6 +44,12 @@ from .compiled import outputs_over
 from .threads import check_threads, thread_limit
 from .validation import check_engage
 from .validity import assess
+
+if TYPE_CHECKING:
+    import control
+
+    from .linear import LinearizationInfo
+    from .postural import PosturalControl
 
 __all__ = ["PassengerModel", "Equilibrium", "EquilibriumEquations", "one_sided",
            "SEAT_ACTUATOR_LIMITS"]
@@ -66,7 +75,8 @@ def _softplus(x):
     return ca.fmax(x, 0) + ca.log1p(ca.exp(-ca.fabs(x)))
 
 
-def one_sided(q, qdot, k, b, *, width=0.0):
+def one_sided(q: ca.SX, qdot: ca.SX, k: ca.SX | float, b: ca.SX | float, *,
+              width: float = 0.0) -> ca.SX:
     """Force of a one-sided spring-damper (compression or tension only), never negative.
 
     Parameters
@@ -75,7 +85,7 @@ def one_sided(q, qdot, k, b, *, width=0.0):
         Deformation, positive when the element is engaged (m).
     qdot : casadi expression
         Deformation rate (m/s).
-    k, b : casadi expression
+    k, b : casadi expression or float
         Stiffness (N/m) and damping (N s/m).
     width : float, optional
         Smoothing width (m). ``0`` gives the exact form
@@ -147,8 +157,10 @@ class Equilibrium(EquilibriumPoint):
     newton_iterations : int
     """
 
-    def __init__(self, x, residual, outputs, *, iterations, state_names, method="preload",
-                 engage=None, held=(), settle_time=0.0, nu=len(input_names)):
+    def __init__(self, x: ArrayLike, residual: float, outputs: Mapping[str, float], *,
+                 iterations: int, state_names: Sequence[str], method: str = "preload",
+                 engage: float | None = None, held: Sequence[str] = (),
+                 settle_time: float = 0.0, nu: int = len(input_names)) -> None:
         super().__init__(x, np.zeros(nu), residual, outputs, iterations, state_names)
         self.floor_load = self.outputs["floor_load"]
         self.contacts = {c: self.outputs[f"{c}_force"] for c in CONTACTS}
@@ -161,7 +173,7 @@ class Equilibrium(EquilibriumPoint):
         self.newton_iterations = self.iterations
 
 
-    def summary(self):
+    def summary(self) -> str:
         """A multi-line human-readable report."""
         lines = [f"residual max|xdot| = {self.residual:.3e}",
                  f"floor load = {self.floor_load:.4f} N"]
@@ -208,11 +220,11 @@ class EquilibriumEquations:
     description: str
 
     @property
-    def nw(self):
+    def nw(self) -> int:
         """Number of unknowns."""
         return int(self.fun.size1_in(0))
 
-    def at_rest(self):
+    def at_rest(self) -> ca.Function:
         """``casadi.Function (w, p) -> (x_eq, g)``: :attr:`fun` with a level seat base
         (``base_pitch = 0``)."""
         w = ca.SX.sym("w", self.nw)
@@ -277,11 +289,14 @@ class PassengerModel(DynamicModel):
     """
 
     name = "passenger"
-    state_names = state_names
-    input_names = input_names
-    output_names = output_names
+    state_names: tuple[str, ...] = state_names
+    input_names: tuple[str, ...] = input_names
+    output_names: tuple[str, ...] = output_names
 
-    def __init__(self, params=None, *, smooth=1e-4, postural=None, actuators=None):
+    def __init__(self, params: PassengerParameters | None = None, *, smooth: float = 1e-4,
+                 postural: PosturalControl | None = None,
+                 actuators: Sequence[str] | Mapping[str, ActuatorLimits | None] | None = None
+                 ) -> None:
         if params is None:
             params = PassengerParameters()
         if not isinstance(params, PassengerParameters):
@@ -333,10 +348,10 @@ class PassengerModel(DynamicModel):
         en = ca.substitute(list(en), [u], [ca.DM.zeros(self.nu)])   # energy at rest base
         self.energy = ca.Function("passenger_energy", [x, p], en, ["x", "p"],
                                   ["kinetic", "elastic", "gravitational"])
-        self._eq = None
+        self._eq: tuple | None = None
 
     @property
-    def units(self):
+    def units(self) -> dict[str, str]:
         """``{name: unit}`` of every state, input, output and parameter of this model."""
         from .parameters import PassengerParameters
 
@@ -614,7 +629,7 @@ class PassengerModel(DynamicModel):
     # ------------------------------------------------------------------------------
     # helpers
     # ------------------------------------------------------------------------------
-    def validate_p(self, p=None):
+    def validate_p(self, p: ArrayLike | None = None) -> np.ndarray:
         """The parameter vector ``p`` (default :attr:`p`) checked entry by entry
         (:func:`passenger_ocp.validation.validate_p`).
 
@@ -630,7 +645,7 @@ class PassengerModel(DynamicModel):
         from .validation import validate_p
         return validate_p(p, self.p_names)
 
-    def initial_state(self):
+    def initial_state(self) -> np.ndarray:
         """The Table 12 geometry at rest with every compliance undeformed (q = 0)."""
         x = np.zeros(self.nx)
         G = self._geom
@@ -639,7 +654,7 @@ class PassengerModel(DynamicModel):
             x[_IDX[f"{b}_theta"]] = G["th0"][b]
         return x
 
-    def moving_with_base(self, x, u):
+    def moving_with_base(self, x: ArrayLike, u: ArrayLike) -> np.ndarray:
         """State ``x`` moved into steady translation with constant base velocity ``u``.
 
         Every inertial velocity state is set to the base velocity (heave, cruise); the
@@ -666,8 +681,9 @@ class PassengerModel(DynamicModel):
     # ------------------------------------------------------------------------------
     # equilibrium
     # ------------------------------------------------------------------------------
-    def equilibrium(self, p=None, *, method="preload", engage=5e-3, settle_time=30.0,
-                    tol=1e-10, max_iter=30):
+    def equilibrium(self, p: ArrayLike | None = None, *, method: str = "preload",
+                    engage: float = 5e-3, settle_time: float = 30.0, tol: float = 1e-10,
+                    max_iter: int = 30) -> Equilibrium:
         """Static equilibrium under gravity with zero input.
 
         Parameters
@@ -833,7 +849,8 @@ class PassengerModel(DynamicModel):
                                       rcond=None)[0]
         return w
 
-    def equilibrium_equations(self, p=None, *, engage=5e-3):
+    def equilibrium_equations(self, p: ArrayLike | None = None, *,
+                              engage: float = 5e-3) -> EquilibriumEquations:
         """The static equilibrium as equations, for the held set of the equilibrium of
         ``p`` (see :class:`EquilibriumEquations`).
 
@@ -948,7 +965,9 @@ class PassengerModel(DynamicModel):
                 last_iterate=x)
         return x, res, it
 
-    def linearize(self, eq=None, **kwargs):
+    def linearize(self, eq: Equilibrium | ArrayLike | None = None,
+                  **kwargs: Any
+                  ) -> control.StateSpace | tuple[control.StateSpace, LinearizationInfo]:
         """Linear model at the static equilibrium; see :func:`passenger_ocp.linear.linearize`."""
         from .linear import linearize
         return linearize(self, eq, **kwargs)
@@ -1055,7 +1074,8 @@ class PassengerModel(DynamicModel):
     #: :class:`~passenger_ocp.validity.ValidityThresholds` defaults.
     validity_thresholds = None
 
-    def posture_deviation(self, result, reference=None):
+    def posture_deviation(self, result: TimeResponse,
+                          reference: ArrayLike | None = None) -> float:
         """Largest rotation of any body segment from ``reference`` over a simulation result.
 
         Parameters
@@ -1087,8 +1107,11 @@ class PassengerModel(DynamicModel):
             ref = np.asarray(reference, dtype=float)[[_IDX[f"{b}_theta"] for b in BODIES]]
         return float(np.degrees(np.max(np.abs(th - ref))))
 
-    def simulate(self, t, u, x0=None, *, p=None, rtol=1e-8, atol=1e-10, smooth=False,
-                 hold="spline", compiled=False, threads=None):
+    def simulate(self, t: ArrayLike,
+                 u: ArrayLike | Callable[[float], ArrayLike], x0: ArrayLike | None = None, *,
+                 p: ArrayLike | None = None, rtol: float = 1e-8, atol: float = 1e-10,
+                 smooth: bool = False, hold: str = "spline", compiled: bool = False,
+                 threads: int | None = None) -> TimeResponse:
         """Integrate the nonlinear model over sampled input histories with CVODES.
 
         Parameters

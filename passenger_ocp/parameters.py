@@ -30,10 +30,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import tomllib
 from pathlib import Path
+from typing import Any, Self
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import ParameterError
 from .names import BACKREST_CONTACTS, BODIES, JOINT_BODIES, JOINTS, MUSCLE_BODY, MUSCLES
@@ -298,10 +301,10 @@ class _Frozen:
                                  f"got {self.neck_interface!r}")
 
     @classmethod
-    def field_names(cls):
+    def field_names(cls) -> tuple[str, ...]:
         return tuple(f.name for f in dataclasses.fields(cls) if f.name != "geometry")
 
-    def replace(self, **changes):
+    def replace(self, **changes: Any) -> Self:
         """Return a copy with the named fields changed; unknown names raise ParameterError."""
         valid = set(self.field_names()) | ({"geometry"} if hasattr(self, "geometry") else set())
         unknown = sorted(set(changes) - valid)
@@ -311,12 +314,12 @@ class _Frozen:
                 f"valid names are: {', '.join(sorted(valid))}")
         return dataclasses.replace(self, **changes)
 
-    def to_dict(self):
+    def to_dict(self) -> dict[str, Any]:
         """Plain ``{name: value}`` of the stored fields (``None`` = derived value)."""
         return {n: getattr(self, n) for n in self.field_names()}
 
     @classmethod
-    def describe(cls):
+    def describe(cls) -> list[tuple[str, str, str, str, str]]:
         """Rows ``(name, symbol, unit, source, doc)`` for every field."""
         return [(f.name, f.metadata["symbol"], f.metadata["unit"], f.metadata["source"],
                  f.metadata["doc"]) for f in dataclasses.fields(cls) if f.name != "geometry"]
@@ -358,7 +361,7 @@ class _ParamMethods(_Frozen):
     def _mass(self, body):
         return self.m_pelvis if body == "seat" else getattr(self, f"m_{body}")
 
-    def disc_damping(self, joint, direction):
+    def disc_damping(self, joint: str, direction: str) -> float:
         """Translational damping of a joint (N s/m): the field if set, else Eq. 38."""
         if direction not in ("axial", "shear"):
             raise ParameterError(f"direction must be 'axial' or 'shear', got {direction!r}")
@@ -369,7 +372,7 @@ class _ParamMethods(_Frozen):
         k = getattr(self, f"k_{direction}_{joint}")
         return 2.0 * self.zeta_disc * math.sqrt(k * (self._mass(bot) + self._mass(top)) / 2.0)
 
-    def muscle_stiffness(self, muscle):
+    def muscle_stiffness(self, muscle: str) -> float:
         """Muscle stiffness k_m = E A / L0 (Eq. 39), N/m, unless set explicitly."""
         k = getattr(self, f"k_{muscle}")
         if k is not None:
@@ -377,7 +380,7 @@ class _ParamMethods(_Frozen):
         E = self.E_longissimus if muscle == "longissimus" else self.E_multifidus
         return E * getattr(self, f"A_{muscle}") / getattr(self, f"L0_{muscle}")
 
-    def muscle_damping(self, muscle):
+    def muscle_damping(self, muscle: str) -> float:
         """Muscle damping b_m = 2 zeta_m sqrt(k_m m_v) (Eq. 39), N s/m, unless set."""
         b = getattr(self, f"b_{muscle}")
         if b is not None:
@@ -386,28 +389,28 @@ class _ParamMethods(_Frozen):
         return 2.0 * self.zeta_muscle * math.sqrt(self.muscle_stiffness(muscle) * m_v)
 
     @property
-    def body_mass(self):
+    def body_mass(self) -> float:
         """Total mass of the eight body segments, kg."""
         return sum(getattr(self, f"m_{b}") for b in BODIES)
 
     @property
-    def total_mass(self):
+    def total_mass(self) -> float:
         """Body plus seat mass, kg (the mass the floor carries at rest)."""
         return self.body_mass + self.m_seat
 
     # ---- the parameter vector p ---------------------------------------------------------
-    def vector_names(self):
+    def vector_names(self) -> tuple[str, ...]:
         """Names of the entries of the numeric parameter vector ``p`` of the model."""
         return _P_NAMES
 
-    def vector(self):
+    def vector(self) -> np.ndarray:
         """The effective numeric parameter vector ``p`` (derived values evaluated)."""
         vals = []
         for n in _P_NAMES:
             vals.append(self.effective(n))
         return np.array(vals, dtype=float)
 
-    def effective(self, name):
+    def effective(self, name: str) -> float:
         """Effective value of entry ``name`` of ``p`` (derived values evaluated)."""
         for d in ("axial", "shear"):
             pre = f"b_{d}_"
@@ -422,7 +425,7 @@ class _ParamMethods(_Frozen):
                                  f"names are: {', '.join(_P_NAMES)}")
         return getattr(self, name)
 
-    def without_damping(self):
+    def without_damping(self) -> Self:
         """The same parameters with every damper set to zero (discs, rotary, muscles,
         seat cushion and backrest)."""
         ch = {"zeta_disc": 0.0, "zeta_muscle": 0.0, "b_seat": 0.0}
@@ -438,17 +441,17 @@ class _ParamMethods(_Frozen):
             ch[f"b_{c}"] = 0.0
         return self.replace(**ch)
 
-    def from_vector(self, p):
+    def from_vector(self, p: ArrayLike) -> Self:
         """Parameters whose effective vector is ``p`` (derived values become explicit)."""
-        p = np.asarray(p, dtype=float).ravel()
-        if p.size != len(_P_NAMES):
+        pv = np.asarray(p, dtype=float).ravel()
+        if pv.size != len(_P_NAMES):
             raise ParameterError(f"parameter vector must have {len(_P_NAMES)} entries, "
-                                 f"got {p.size}")
-        return self.replace(**dict(zip(_P_NAMES, map(float, p))))
+                                 f"got {pv.size}")
+        return self.replace(**dict(zip(_P_NAMES, map(float, pv))))
 
     # ---- presets --------------------------------------------------------------------------
     @classmethod
-    def preset(cls, name):
+    def preset(cls, name: str) -> PassengerParameters:
         """A named parameter set (see :data:`PRESETS`).
 
         Parameters
@@ -481,12 +484,12 @@ class _ParamMethods(_Frozen):
         return load_parameters(_preset_path(name))
 
     # ---- TOML -----------------------------------------------------------------------------
-    def to_toml(self, path):
+    def to_toml(self, path: str | os.PathLike[str]) -> None:
         """Write the parameters (and geometry) to a TOML file."""
         save_parameters(self, path)
 
     @classmethod
-    def from_toml(cls, path):
+    def from_toml(cls, path: str | os.PathLike[str]) -> PassengerParameters:
         """Read parameters from a TOML file written by :meth:`to_toml` (or by hand)."""
         return load_parameters(path)
 
@@ -519,7 +522,7 @@ PassengerParameters.__doc__ = _docstring(
     _PARAM_SPEC[:-1])
 
 
-def save_parameters(params, path):
+def save_parameters(params: PassengerParameters, path: str | os.PathLike[str]) -> None:
     """Write ``params`` (a :class:`PassengerParameters`) to TOML; derived values that are
     ``None`` are omitted (they stay derived on reading)."""
     import tomli_w
@@ -533,14 +536,15 @@ def _preset_path(name):
     return Path(__file__).resolve().parent / "data" / "presets" / f"{name}.toml"
 
 
-def resolve_passenger(spec):
+def resolve_passenger(spec: str | Path | PassengerParameters | None) -> PassengerParameters:
     """Parameters for a command line's ``--passenger`` value.
 
     Parameters
     ----------
-    spec : str or PassengerParameters or None
-        A preset name (:data:`PRESETS`), the name of a TOML parameter file (suffix
-        ``.toml``), parameters (returned as they are) or None (the ``'paper'`` preset).
+    spec : str, pathlib.Path, PassengerParameters or None
+        A preset name (:data:`PRESETS`), the name (or path) of a TOML parameter file
+        (suffix ``.toml``), parameters (returned as they are) or None (the ``'paper'``
+        preset).
 
     Returns
     -------
@@ -575,7 +579,7 @@ def resolve_passenger(spec):
                              f"{err}") from None
 
 
-def load_parameters(path):
+def load_parameters(path: str | os.PathLike[str]) -> PassengerParameters:
     """Read :class:`PassengerParameters` from a TOML file; unknown keys raise ParameterError.
 
     Missing keys take the paper's values.

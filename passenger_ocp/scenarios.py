@@ -2,14 +2,22 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .errors import InputShapeError
 
+if TYPE_CHECKING:
+    from ridecore.response import TimeResponse
+
+    from .model import PassengerModel
+
 __all__ = ["heave_impulse", "impulse_input"]
 
 
-def impulse_input(t, *, area, duration, axis=0):
+def impulse_input(t: np.ndarray, *, area: float, duration: float,
+                  axis: int = 0) -> np.ndarray:
     """A half-sine velocity pulse of the given ``area`` (m, or rad for pitch) on one input.
 
     Parameters
@@ -22,6 +30,11 @@ def impulse_input(t, *, area, duration, axis=0):
         Pulse length (s).
     axis : int
         0 heave, 1 cruise, 2 pitch.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, 3)
+        The base velocities ``(heave_vel, cruise_vel, pitch_vel)`` at ``t``.
     """
     if not (duration > 0 and np.isfinite(area)):
         raise InputShapeError(f"need duration > 0 and a finite area, got {duration!r}, {area!r}")
@@ -33,7 +46,9 @@ def impulse_input(t, *, area, duration, axis=0):
     return u
 
 
-def heave_impulse(model, *, area=1e-4, duration=0.01, t_end=2.0, dt=1e-3, smooth=False):
+def heave_impulse(model: PassengerModel, *, area: float = 1e-4, duration: float = 0.01,
+                  t_end: float = 2.0, dt: float = 1e-3,
+                  smooth: bool = False) -> tuple[TimeResponse, float]:
     """Response to a heave impulse at the seat base (paper Fig. 15).
 
     A half-sine heave-velocity pulse of area ``area`` (a base displacement step of

@@ -26,6 +26,8 @@ from __future__ import annotations
 import contextlib
 import numbers
 import threading
+from collections.abc import Iterator
+from typing import Any
 
 from .errors import ParameterError
 
@@ -39,10 +41,10 @@ WORKER_THREADS = 1
 _lock = threading.Lock()
 _registered = False
 _plugins_loaded = False
-_process_threads = None
+_process_threads: int | None = None
 
 
-def check_threads(threads, *, name: str = "threads"):
+def check_threads(threads: int | None, *, name: str = "threads") -> int | None:
     """``threads`` if it is None or an integer >= 1, else :class:`ParameterError`.
 
     Parameters
@@ -113,7 +115,7 @@ def _load_casadi_blas():
 
 
 @contextlib.contextmanager
-def thread_limit(threads):
+def thread_limit(threads: int | None) -> Iterator[None]:
     """Cap the threads of every BLAS and OpenMP library in this process, then restore.
 
     Inside the block the limit is also the default of the study workers started from this
@@ -154,7 +156,7 @@ def thread_limit(threads):
         _process_threads = outer
 
 
-def set_threads(threads):
+def set_threads(threads: int) -> list[dict[str, Any]]:
     """Cap the BLAS/OpenMP threads of this process until changed again (the command
     line's ``--threads``). The value is also the default of the study workers started
     from this process (:func:`worker_threads`).
@@ -184,13 +186,13 @@ def set_threads(threads):
     return thread_info()
 
 
-def process_threads():
+def process_threads() -> int | None:
     """The limit set by :func:`set_threads` or an enclosing :func:`thread_limit` in this
     process, or None."""
     return _process_threads
 
 
-def worker_threads(threads=None):
+def worker_threads(threads: int | None = None) -> int:
     """Threads per study worker: ``threads`` if given, else :func:`process_threads`, else
     :data:`WORKER_THREADS` (1).
 
@@ -205,7 +207,7 @@ def worker_threads(threads=None):
     return _process_threads if _process_threads is not None else WORKER_THREADS
 
 
-def thread_info():
+def thread_info() -> list[dict[str, Any]]:
     """The BLAS/OpenMP libraries loaded in this process and their thread counts.
 
     Returns

@@ -11,8 +11,10 @@ carry the passenger with at most :data:`MAX_STATIC_SAG` of static sag.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import InputShapeError, ParameterError
 
@@ -40,7 +42,7 @@ _WEIGHT_MASSES = ("m_pelvis", "m_L5", "m_L4", "m_L3", "m_L2", "m_L1", "m_thorax"
                   "m_seat")
 
 
-def static_sag(p, names):
+def static_sag(p: np.ndarray | Sequence[float], names: Sequence[str]) -> float | None:
     """Static sag (m) of the hip cushion, ``g * (body + seat mass) / k_seat``, of a
     parameter vector (``inf`` for ``k_seat = 0``; None when ``names`` lacks an entry)."""
     idx = {n: i for i, n in enumerate(names)}
@@ -60,7 +62,7 @@ def _kind(name):
     return "nonneg"
 
 
-def validate_p(p, names):
+def validate_p(p: ArrayLike, names: Sequence[str]) -> np.ndarray:
     """``p`` as a float array, checked entry by entry.
 
     Parameters
@@ -125,7 +127,7 @@ def validate_p(p, names):
     return arr
 
 
-def check_engage(engage):
+def check_engage(engage: float) -> float:
     """``engage`` (m) as a float in ``[0, MAX_ENGAGE]``.
 
     Raises

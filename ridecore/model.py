@@ -135,7 +135,6 @@ class DynamicModel(NamedSizes):
     #: The same for parameter names.
     p_aliases: dict = {}
     # set by the subclasses' constructors (see the module docstring)
-    units: dict[str, str]
     p: np.ndarray
     dynamics: ca.Function
     outputs: ca.Function

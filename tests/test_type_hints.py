@@ -41,20 +41,18 @@ MODULES = (
 #: Modules (where the callables are defined) not annotated yet: skipped, listed explicitly.
 #: ``passenger_ocp.ocp`` and ``passenger_ocp.control`` are outside this test altogether.
 NOT_YET_ANNOTATED = (
-    "passenger_ocp.model", "passenger_ocp.parameters", "passenger_ocp.names",
-    "passenger_ocp.linear", "passenger_ocp.frequency", "passenger_ocp.coupling",
-    "passenger_ocp.conditions", "passenger_ocp.postural", "passenger_ocp.validity",
-    "passenger_ocp.validation", "passenger_ocp.variants", "passenger_ocp.threads",
-    "passenger_ocp.compiled", "passenger_ocp.scenarios", "passenger_ocp.report",
-    "passenger_ocp.comfort", "passenger_ocp.identify", "passenger_ocp.studies",
-    "passenger_ocp.plotting",
+    "passenger_ocp.frequency", "passenger_ocp.coupling", "passenger_ocp.conditions",
+    "passenger_ocp.postural", "passenger_ocp.validity", "passenger_ocp.variants",
+    "passenger_ocp.report", "passenger_ocp.comfort", "passenger_ocp.identify",
+    "passenger_ocp.studies", "passenger_ocp.plotting",
 )
 
 _OUT_OF_SCOPE = ("passenger_ocp.ocp", "passenger_ocp.control")
+_PACKAGES = ("ridecore", "vehicle", "passenger_ocp")
 
 
 def _in_scope(module_name):
-    if not module_name.startswith(("ridecore", "vehicle", "passenger_ocp")):
+    if not module_name.startswith(_PACKAGES):
         return False
     return not any(module_name == m or module_name.startswith(m + ".")
                    for m in _OUT_OF_SCOPE + NOT_YET_ANNOTATED)
@@ -70,15 +68,19 @@ def _callables():
             if inspect.isfunction(obj):
                 found.append((name, obj))
             elif inspect.isclass(obj):
-                for attr, value in vars(obj).items():
-                    if attr.startswith("_") and attr != "__init__":
+                # its own methods and those inherited from the packages' (private) bases
+                for klass in obj.__mro__:
+                    if not klass.__module__.startswith(_PACKAGES):
                         continue
-                    if isinstance(value, (staticmethod, classmethod)):
-                        value = value.__func__
-                    elif isinstance(value, property):
-                        value = value.fget
-                    if inspect.isfunction(value):
-                        found.append((f"{obj.__qualname__}.{attr}", value))
+                    for attr, value in vars(klass).items():
+                        if attr.startswith("_") and attr != "__init__":
+                            continue
+                        if isinstance(value, (staticmethod, classmethod)):
+                            value = value.__func__
+                        elif isinstance(value, property):
+                            value = value.fget
+                        if inspect.isfunction(value):
+                            found.append((f"{klass.__qualname__}.{attr}", value))
             for qual, fn in found:
                 if fn in seen or not _in_scope(fn.__module__):
                     continue
@@ -112,7 +114,9 @@ def test_walk_finds_the_public_api():
     names = {q for q, _ in CALLABLES}
     # a few anchors in each package: the walk did not come back (nearly) empty
     for anchor in ("ridecore.response:TimeResponse.save", "ridecore.model:finite_number",
-                   "vehicle.halfcar:HalfCar.simulate", "vehicle.roads:from_csv"):
+                   "vehicle.halfcar:HalfCar.simulate", "vehicle.roads:from_csv",
+                   "passenger_ocp.parameters:_ParamMethods.from_vector",
+                   "passenger_ocp.model:PassengerModel.simulate"):
         assert anchor in names
     assert len(CALLABLES) > 30
 
