@@ -30,12 +30,18 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from .errors import ParameterError
 from .names import BACKREST_CONTACTS
 from .parameters import resolve_passenger
 from .postural import PosturalControl
 from .validation import MAX_RECLINE_RAD
+
+if TYPE_CHECKING:
+    from .model import Equilibrium, PassengerModel
+    from .parameters import PassengerParameters
 
 __all__ = ["TestCondition", "RIGID_SEAT_STIFFNESS", "ISO_5982", "CAR_SEAT", "RIGID_BACKREST",
            "CONDITIONS", "condition"]
@@ -92,7 +98,7 @@ class TestCondition:
     backrest: bool = True
     recline: float = 0.0
     feet: str = "supported"
-    postural: object = "auto"
+    postural: PosturalControl | str | None = "auto"
     seat_stiffness: float | None = None
     seat_damping: float | None = None
     engage: float = 5e-3
@@ -144,7 +150,7 @@ class TestCondition:
                                  f"r.m.s. acceleration in m/s^2, got {self.magnitude!r}")
 
     # ---- what the condition changes ----------------------------------------------------
-    def overrides(self):
+    def overrides(self) -> dict[str, float]:
         """``{parameter: value}`` the condition imposes on the passenger's parameters."""
         ch = {}
         if self.seat == "rigid":
@@ -161,35 +167,41 @@ class TestCondition:
         ch["beta"] = float(self.recline)
         return ch
 
-    def postural_control(self):
+    def postural_control(self) -> PosturalControl | None:
         """The :class:`PosturalControl` of this condition (or None)."""
         if self.postural == "auto":
             return None if self.backrest else PosturalControl()
         return self.postural
 
-    def parameters(self, passenger=None):
+    def parameters(self, passenger: PassengerParameters | str | Path | None = None
+                   ) -> PassengerParameters:
         """The passenger's parameters under this condition.
 
         Parameters
         ----------
-        passenger : PassengerParameters, str or None
+        passenger : PassengerParameters, str, pathlib.Path or None
             Parameters, a preset name or a TOML file (:func:`resolve_passenger`);
             default the ``'paper'`` preset.
+
+        Returns
+        -------
+        PassengerParameters
         """
         return resolve_passenger(passenger).replace(**self.overrides())
 
-    def model(self, passenger=None, *, smooth=1e-4):
+    def model(self, passenger: PassengerParameters | str | Path | None = None, *,
+              smooth: float = 1e-4) -> PassengerModel:
         """The :class:`PassengerModel` of this condition (see :meth:`parameters`)."""
         from .model import PassengerModel
 
         return PassengerModel(self.parameters(passenger), smooth=smooth,
                               postural=self.postural_control())
 
-    def equilibrium(self, model):
+    def equilibrium(self, model: PassengerModel) -> Equilibrium:
         """``model.equilibrium(engage=self.engage)``."""
         return model.equilibrium(engage=self.engage)
 
-    def replace(self, **changes):
+    def replace(self, **changes: Any) -> TestCondition:
         """A copy with fields changed (unknown names raise ParameterError)."""
         names = {f.name for f in dataclasses.fields(self)}
         bad = sorted(set(changes) - names)
@@ -198,7 +210,7 @@ class TestCondition:
                                  f"{', '.join(sorted(names))}")
         return dataclasses.replace(self, **changes)
 
-    def describe(self):
+    def describe(self) -> str:
         """One line for reports."""
         post = self.postural_control()
         return (f"{self.name}: {self.seat} seat, "
@@ -225,8 +237,8 @@ CAR_SEAT = TestCondition(name="car_seat", seat="cushioned", backrest=True)
 CONDITIONS = {c.name: c for c in (ISO_5982, RIGID_BACKREST, CAR_SEAT)}
 
 
-def condition(spec):
-    """A :class:`TestCondition` from a built-in name, a mapping of fields or a condition.
+def condition(spec: str | dict[str, Any] | TestCondition) -> TestCondition:
+    """A :class:`TestCondition` from a built-in name, a dict of fields or a condition.
 
     Raises
     ------

@@ -43,9 +43,11 @@ own, ``passenger_<name>``, after the vehicle's inputs; the vehicle's actuator in
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 import vehicle as vm
 from ridecore.model import DynamicModel, EquilibriumPoint, finite_number
@@ -58,6 +60,7 @@ from .compiled import call_numeric, outputs_over
 from .errors import EquilibriumError, InputShapeError, ParameterError, SignalError, SolverError
 from .model import _COMPILED_CVODES, PassengerModel
 from .names import BODIES as _BODIES
+from .parameters import PassengerParameters
 from .parameters import PassengerParameters
 from .threads import check_threads, thread_limit
 from .validity import assess
@@ -144,8 +147,11 @@ class CoupledModel(DynamicModel):
 
     name = "coupled"
 
-    def __init__(self, vehicle=None, passenger=None, *, coupling="one-way", road=None,
-                 connections=None, base_moment="momentum"):
+    def __init__(self, vehicle: vm.HalfCar | vm.HalfCarParameters | None = None,
+                 passenger: PassengerModel | PassengerParameters | None = None, *,
+                 coupling: str = "one-way", road: vm.RoadProfile | None = None,
+                 connections: Mapping[str, str] | None = None,
+                 base_moment: str = "momentum") -> None:
         if coupling not in _COUPLINGS:
             raise ParameterError(f"coupling must be one of {_COUPLINGS}, got {coupling!r}")
         if base_moment not in ("momentum", "model"):
@@ -215,8 +221,8 @@ class CoupledModel(DynamicModel):
                 "coupled" + tag, [x, uv, p], [xdot], ["x", "u", "p"], ["xdot"]))
             setattr(self, "outputs" + tag, ca.Function(
                 "coupled_outputs" + tag, [x, uv, p], [y], ["x", "u", "p"], ["y"]))
-        self._eq_cache = {}
-        self._sim_cache = {}
+        self._eq_cache: dict = {}
+        self._sim_cache: dict[int, CoupledModel] = {}
 
     # ---- construction ----------------------------------------------------------------------
     def _check_connections(self, connections):
@@ -283,7 +289,8 @@ class CoupledModel(DynamicModel):
         total = total - zs * P["m_seat"] * (0 - gx)
         return total
 
-    def compose(self, x, u, p, passenger_dynamics, *, smooth=False):
+    def compose(self, x: ca.SX, u: ca.SX, p: ca.SX, passenger_dynamics: ca.Function, *,
+                smooth: bool = False) -> ca.SX:
         """The one-way coupled right-hand side with any passenger right-hand side.
 
         Parameters
@@ -339,17 +346,17 @@ class CoupledModel(DynamicModel):
         return xdot, y
 
     # ---- parameters -------------------------------------------------------------------------
-    def split_p(self, p=None):
+    def split_p(self, p: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``(p_vehicle, p_passenger)`` of a coupled parameter vector (default :attr:`p`)."""
-        p = self.validate_p(p)
-        return p[:self.npv], p[self.npv:]
+        pv = self.validate_p(p)
+        return pv[:self.npv], pv[self.npv:]
 
-    def validate_p(self, p=None):
+    def validate_p(self, p: ArrayLike | None = None) -> np.ndarray:
         """The coupled parameter vector, each part validated by its model."""
-        p = super().validate_p(p)
-        self.car.validate_p(p[:self.npv])
-        self.passenger.validate_p(p[self.npv:])
-        return p
+        pv = super().validate_p(p)
+        self.car.validate_p(pv[:self.npv])
+        self.passenger.validate_p(pv[self.npv:])
+        return pv
 
     # ---- equilibrium -------------------------------------------------------------------------
     def _converged(self, f, x, pv, tol):
@@ -390,7 +397,9 @@ class CoupledModel(DynamicModel):
                                       ["z", "p", "distance"], ["x", "g", "dg_dz"])
         return cache[held_key]
 
-    def equilibrium(self, p=None, *, speed=0.0, distance=0.0, tol=1e-9, max_iter=30):
+    def equilibrium(self, p: ArrayLike | None = None, *, speed: float = 0.0,
+                    distance: float = 0.0, tol: float = 1e-9,
+                    max_iter: int = 30) -> CoupledEquilibrium:
         """Static equilibrium of the coupled system, moving at constant ``speed`` (m/s),
         with the front axle at ``distance`` (m) along the model's road.
 
@@ -468,9 +477,14 @@ class CoupledModel(DynamicModel):
         return x
 
     # ---- simulation --------------------------------------------------------------------------
-    def simulate(self, road=None, *, speed=10.0, t=None, t_end=None, dt=0.005, start=0.0,
-                 inputs=None, x0=None, p=None, smooth=False, rtol=1e-6, atol=1e-8,
-                 max_step=None, max_num_steps=1000000, compiled=False, threads=None):
+    def simulate(self, road: vm.RoadProfile | None = None, *,
+                 speed: float | tuple[ArrayLike, ArrayLike] = 10.0,
+                 t: ArrayLike | None = None, t_end: float | None = None, dt: float = 0.005,
+                 start: float = 0.0, inputs: Mapping[str, ArrayLike] | None = None,
+                 x0: ArrayLike | None = None, p: ArrayLike | None = None,
+                 smooth: bool = False, rtol: float = 1e-6, atol: float = 1e-8,
+                 max_step: float | None = None, max_num_steps: int = 1000000,
+                 compiled: bool = False, threads: int | None = None) -> TimeResponse:
         """Simulate the coupled system over a road with CVODES (one run, dense LU).
 
         Parameters

@@ -21,15 +21,22 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+import os
+from collections.abc import Collection, Sequence
 from pathlib import Path
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 import scipy.linalg as sla
+from numpy.typing import ArrayLike
 
 from .errors import InputShapeError, SignalError
 from .names import BODIES, DIRECTIONS, JOINTS
+
+if TYPE_CHECKING:
+    import control
+
+    from .model import Equilibrium, PassengerModel
 
 __all__ = [
     "FrequencyResponse",
@@ -73,7 +80,8 @@ class Peak(NamedTuple):
     index: int
 
 
-def log_frequencies(f_min=PAPER_BAND[0], f_max=PAPER_BAND[1], n=400):
+def log_frequencies(f_min: float = PAPER_BAND[0], f_max: float = PAPER_BAND[1],
+                    n: int = 400) -> np.ndarray:
     """Logarithmically spaced frequencies.
 
     Parameters
@@ -141,7 +149,8 @@ class FrequencyResponse:
     >>> fr.peak("L4L5_axial", "heave_disp").frequency               # doctest: +SKIP
     """
 
-    def __init__(self, freq, response, output_names, input_names):
+    def __init__(self, freq: ArrayLike, response: ArrayLike, output_names: Sequence[str],
+                 input_names: Sequence[str]) -> None:
         self.freq = _check_freq(freq)
         self.response = np.asarray(response, dtype=complex)
         self.output_names = tuple(output_names)
@@ -153,7 +162,7 @@ class FrequencyResponse:
                 f"{len(self.input_names)}, {self.freq.size}), got {self.response.shape}")
 
     @property
-    def omega(self):
+    def omega(self) -> np.ndarray:
         """Angular frequencies (rad/s)."""
         return 2 * np.pi * self.freq
 
@@ -173,18 +182,20 @@ class FrequencyResponse:
         i, j = self._ij(*key)
         return self.response[i, j]
 
-    def magnitude(self, output, input):
+    def magnitude(self, output: str, input: str) -> np.ndarray:
         """Magnitude ``|G|`` of one output over one input (units of output over input)."""
         return np.abs(self[output, input])
 
-    def phase(self, output, input, *, deg=True, unwrap=True):
+    def phase(self, output: str, input: str, *, deg: bool = True,
+              unwrap: bool = True) -> np.ndarray:
         """Phase of one output over one input (degrees, or rad with ``deg=False``)."""
         ph = np.angle(self[output, input])
         if unwrap:
             ph = np.unwrap(ph)
         return np.degrees(ph) if deg else ph
 
-    def peak(self, output, input, *, band=None):
+    def peak(self, output: str, input: str, *,
+             band: tuple[float, float] | None = None) -> Peak:
         """The largest peak of ``|G|`` within ``band`` (Hz, default the whole grid).
 
         Returns
@@ -213,7 +224,8 @@ class FrequencyResponse:
         xs = -c1 / (2 * c2)
         return Peak(float(np.exp(xs)), float(c0 + c1 * xs + c2 * xs * xs), k)
 
-    def peaks(self, output, input, *, band=None, min_prominence=0.0):
+    def peaks(self, output: str, input: str, *, band: tuple[float, float] | None = None,
+              min_prominence: float = 0.0) -> list[Peak]:
         """Every local maximum of ``|G|`` within ``band``, largest first.
 
         Parameters
@@ -242,7 +254,8 @@ class FrequencyResponse:
             out.append(Peak(pk.frequency, pk.magnitude, int(i)))
         return sorted(out, key=lambda p: -p.magnitude)
 
-    def select(self, *, outputs=None, inputs=None):
+    def select(self, *, outputs: Sequence[str] | None = None,
+               inputs: Sequence[str] | None = None) -> FrequencyResponse:
         """A new FrequencyResponse with a subset of outputs and inputs (by name)."""
         oi = _select(self.output_names, outputs, "output")
         ii = _select(self.input_names, inputs, "input")
@@ -250,7 +263,7 @@ class FrequencyResponse:
                                  [self.output_names[i] for i in oi],
                                  [self.input_names[i] for i in ii])
 
-    def to_frd(self):
+    def to_frd(self) -> control.FrequencyResponseData:
         """The response as a :class:`control.FrequencyResponseData` (omega in rad/s)."""
         import control as ct
 
@@ -303,7 +316,10 @@ def _eig_response(A, B, C, D, s):
     return G + D[:, :, None]
 
 
-def frequency_response(sys, freq, *, outputs=None, inputs=None, method="schur"):
+def frequency_response(sys: control.StateSpace, freq: ArrayLike, *,
+                       outputs: Sequence[str] | None = None,
+                       inputs: Sequence[str] | None = None,
+                       method: str = "schur") -> FrequencyResponse:
     """Frequency response of a continuous-time state-space model, by signal name.
 
     Parameters
@@ -367,8 +383,12 @@ def _names_subset(given, allowed, what):
     return out
 
 
-def joint_transmissibility(model, freq, *, joints=None, directions=None, inputs=None,
-                           eq=None, engaged=None):
+def joint_transmissibility(model: PassengerModel, freq: ArrayLike, *,
+                           joints: Sequence[str] | None = None,
+                           directions: Sequence[str] | None = None,
+                           inputs: Sequence[str] | None = None,
+                           eq: Equilibrium | None = None,
+                           engaged: Collection[str] | None = None) -> FrequencyResponse:
     """Non-dimensional joint transmissibility (Figs. 16-18, Eq. 41).
 
     Relative displacement across each joint (``{joint}_{direction}``: axial and shear in
@@ -411,7 +431,10 @@ def joint_transmissibility(model, freq, *, joints=None, directions=None, inputs=
     return frequency_response(sys, freq)
 
 
-def vertical_transmissibility(model, freq, *, bodies=("L5", "L3"), eq=None, engaged=None):
+def vertical_transmissibility(model: PassengerModel, freq: ArrayLike, *,
+                              bodies: Sequence[str] = ("L5", "L3"),
+                              eq: Equilibrium | None = None,
+                              engaged: Collection[str] | None = None) -> FrequencyResponse:
     """Vertical transmissibility of body centres of gravity (Fig. 13 a-b).
 
     Vertical (base z) velocity of each body's centre of gravity over the seat-base heave
@@ -441,7 +464,10 @@ def vertical_transmissibility(model, freq, *, bodies=("L5", "L3"), eq=None, enga
     return frequency_response(sys, freq)
 
 
-def seat_to_head_transmissibility(model, freq, *, eq=None, engaged=None):
+def seat_to_head_transmissibility(model: PassengerModel, freq: ArrayLike, *,
+                                  eq: Equilibrium | None = None,
+                                  engaged: Collection[str] | None = None
+                                  ) -> FrequencyResponse:
     """Seat-to-head transmissibility, STHT (Fig. 13 c-d).
 
     Head centre-of-gravity acceleration, vertical (``head_acc_z``) and fore-aft
@@ -463,7 +489,8 @@ def seat_to_head_transmissibility(model, freq, *, eq=None, engaged=None):
 # ----------------------------------------------------------------------------------
 # Eq. 40
 # ----------------------------------------------------------------------------------
-def load_reference_csv(path, *, delimiter=None):
+def load_reference_csv(path: str | os.PathLike[str], *,
+                       delimiter: str | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Read a reference transmissibility curve: two columns, frequency (Hz), magnitude.
 
     Lines that do not parse as two numbers (a header, comments starting with ``#``) are
@@ -503,7 +530,9 @@ def _loglog_interp(f_new, f, mag):
     return np.exp(np.interp(np.log(f_new), np.log(f), np.log(mag)))
 
 
-def eq40_error(freq, magnitude, ref_freq, ref_magnitude, *, band=PAPER_EQ40_BAND):
+def eq40_error(freq: ArrayLike, magnitude: ArrayLike, ref_freq: ArrayLike,
+               ref_magnitude: ArrayLike, *,
+               band: tuple[float, float] = PAPER_EQ40_BAND) -> float:
     """Frequency-averaged relative error of Eq. 40.
 
     ``eps = sqrt( int_{f0}^{f_inf} ((T - T_ref) / T_ref)^2 df / (f_inf - f0) )``
@@ -568,9 +597,12 @@ def eq40_error(freq, magnitude, ref_freq, ref_magnitude, *, band=PAPER_EQ40_BAND
 # ----------------------------------------------------------------------------------
 # nonlinear cross-check
 # ----------------------------------------------------------------------------------
-def nonlinear_sine_response(model, freq, channel, amplitude, *, outputs, eq=None,
-                            periods=3, fit_periods=2, samples_per_period=48,
-                            start="linear", rtol=1e-8, atol=1e-12):
+def nonlinear_sine_response(model: PassengerModel, freq: ArrayLike, channel: str,
+                            amplitude: float, *, outputs: Sequence[str],
+                            eq: Equilibrium | None = None, periods: int = 3,
+                            fit_periods: int = 2, samples_per_period: int = 48,
+                            start: str = "linear", rtol: float = 1e-8,
+                            atol: float = 1e-12) -> FrequencyResponse:
     """Steady-state response of the *nonlinear* model to small seat-base sinusoids.
 
     For every frequency ``f`` the model is driven by the base velocity

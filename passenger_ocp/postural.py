@@ -46,6 +46,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -179,16 +181,16 @@ class PosturalControl:
     def _nstates(self):
         return self.pade_order + (self.activation is not None)
 
-    def state_names(self):
+    def state_names(self) -> tuple[str, ...]:
         """Names of the delay (and activation) states, appended after the passive states."""
         return tuple(f"postural_{j}_m{k + 1}" for j in self.actuators
                      for k in range(self._nstates()))
 
-    def output_names(self):
+    def output_names(self) -> tuple[str, ...]:
         """Names of the control moments (appended after the passive model's outputs)."""
         return tuple(f"postural_{j}_moment" for j in self.actuators)
 
-    def parameter_names(self):
+    def parameter_names(self) -> tuple[str, ...]:
         """Names of the control's entries of ``p`` (appended after the passive ones)."""
         names = [f"kp_postural_{j}" for j in self.actuators]
         names += [f"kd_postural_{j}" for j in self.actuators]
@@ -198,7 +200,7 @@ class PosturalControl:
         names += [f"mmax_postural_{j}" for j in self.actuators if self._mmax(j) is not None]
         return tuple(names)
 
-    def units(self):
+    def units(self) -> dict[str, str]:
         """``{name: unit}`` of the extension's states, outputs and parameters."""
         u = {n: "N m" for n in self.state_names() + self.output_names()}
         u.update({f"kp_postural_{j}": "N m/rad" for j in self.actuators})
@@ -214,7 +216,8 @@ class PosturalControl:
 
     # ---- numbers -------------------------------------------------------------------------
     @staticmethod
-    def load_stiffness(geom, masses, g):
+    def load_stiffness(geom: Mapping[str, Any], masses: Mapping[str, float],
+                       g: float) -> dict[str, float]:
         """Gravitational load stiffness ``G_a`` (N m/rad) of every actuator at the posture.
 
         Parameters
@@ -243,7 +246,8 @@ class PosturalControl:
             out[a] = g * sum(masses[b] * (r0[b][1] - zj) for b in above)
         return out
 
-    def parameter_values(self, geom, masses, g):
+    def parameter_values(self, geom: Mapping[str, Any], masses: Mapping[str, float],
+                         g: float) -> np.ndarray:
         """Numeric values of :meth:`parameter_names` for a body (see :meth:`load_stiffness`)."""
         G = self.load_stiffness(geom, masses, g)
         vals = {}
@@ -259,7 +263,9 @@ class PosturalControl:
         return np.array([vals[n] for n in self.parameter_names()], dtype=float)
 
     # ---- the symbolic extension ----------------------------------------------------------
-    def build(self, xe, P, theta, theta0, omega, base_pitch):
+    def build(self, xe: ca.SX, P: Mapping[str, ca.SX], theta: Mapping[str, ca.SX],
+              theta0: Mapping[str, float], omega: Mapping[str, ca.SX],
+              base_pitch: ca.SX) -> tuple[dict[str, ca.SX], list[ca.SX]]:
         """Moments and delay-state derivatives of the extension (CasADi expressions).
 
         Parameters

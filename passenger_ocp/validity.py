@@ -37,11 +37,18 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .errors import ParameterError, SignalError
 from .names import BACKREST_CONTACTS, BODIES, MUSCLES
+
+if TYPE_CHECKING:
+    from ridecore.response import TimeResponse
+
+    from .coupling import CoupledModel
+    from .model import PassengerModel
 
 __all__ = ["ValidityThresholds", "Verdict", "assess", "FOLD_DEG"]
 
@@ -111,12 +118,13 @@ class ValidityThresholds:
             object.__setattr__(self, f.name, float(v))
 
     @classmethod
-    def field_names(cls):
+    def field_names(cls) -> tuple[str, ...]:
         """The threshold names."""
         return tuple(f.name for f in dataclasses.fields(cls))
 
     @classmethod
-    def from_mapping(cls, values, *, where="validity"):
+    def from_mapping(cls, values: Mapping[str, float], *,
+                     where: str = "validity") -> ValidityThresholds:
         """Thresholds from a mapping (e.g. a ``[validity]`` TOML table); missing keys
         take the defaults.
 
@@ -168,7 +176,7 @@ class Verdict:
     def __bool__(self):
         return bool(self.valid)
 
-    def to_dict(self):
+    def to_dict(self) -> dict[str, Any]:
         """JSON-able form: ``{'valid', 'reasons', 'metrics', 'thresholds'}``."""
         return {"valid": bool(self.valid), "reasons": list(self.reasons),
                 "metrics": {k: (list(v) if isinstance(v, tuple) else v)
@@ -215,7 +223,8 @@ def _thresholds_for(model, thresholds):
     return own if isinstance(own, ValidityThresholds) else ValidityThresholds()
 
 
-def assess(response, model=None, thresholds=None):
+def assess(response: TimeResponse, model: PassengerModel | CoupledModel | None = None,
+           thresholds: ValidityThresholds | Mapping[str, float] | None = None) -> Verdict:
     """The validity verdict of one simulated run.
 
     Parameters
@@ -249,7 +258,7 @@ def assess(response, model=None, thresholds=None):
     """
     th = _thresholds_for(model, thresholds)
     reasons, skipped = [], []
-    metrics = {}
+    metrics: dict[str, Any] = {}
     t = np.asarray(response.t, dtype=float)
 
     # non-finite values anywhere (states, inputs, outputs, of every sub-model)

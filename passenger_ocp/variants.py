@@ -65,6 +65,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -141,7 +142,9 @@ def _in_range(name, value, bounds, unit):
     return value
 
 
-def scale_passenger(params=None, *, body_mass=None, stature=None):
+def scale_passenger(params: PassengerParameters | None = None, *,
+                    body_mass: float | None = None,
+                    stature: float | None = None) -> PassengerParameters:
     """The passenger scaled to a target modelled body mass and stature.
 
     Parameters
@@ -216,7 +219,8 @@ def scale_passenger(params=None, *, body_mass=None, stature=None):
     return params.replace(geometry=g.replace(**gch), **ch)
 
 
-def population_variant(name, *, params=None):
+def population_variant(name: str, *,
+                       params: PassengerParameters | None = None) -> PassengerParameters:
     """A preset of :data:`POPULATION` as :class:`PassengerParameters`.
 
     Parameters
@@ -264,7 +268,9 @@ def _check_cov(cov):
     return out
 
 
-def uncertainty_factors(cov, *, n, seed):
+def uncertainty_factors(cov: float | Mapping[str, float], *, n: int,
+                        seed: int | np.random.SeedSequence | np.random.Generator | None
+                        ) -> dict[str, np.ndarray]:
     """Lognormal multiplicative factors, one per group and sample.
 
     A factor ``f = exp(sigma Z)``, ``Z ~ N(0, 1)``, ``sigma^2 = ln(1 + cov^2)``, has
@@ -278,9 +284,10 @@ def uncertainty_factors(cov, *, n, seed):
         :data:`UNCERTAINTY_GROUPS` or per group (groups left out get factor 1).
     n : int, keyword-only
         Number of samples.
-    seed : int or numpy.random.SeedSequence or numpy.random.Generator, keyword-only
+    seed : int, numpy.random.SeedSequence, numpy.random.Generator or None, keyword-only
         Seed of ``numpy.random.default_rng``; groups are drawn in the order of
-        :data:`UNCERTAINTY_GROUPS`, so a given seed always gives the same factors.
+        :data:`UNCERTAINTY_GROUPS`, so a given seed always gives the same factors
+        (None: fresh operating-system entropy, not reproducible).
 
     Returns
     -------
@@ -304,7 +311,8 @@ def uncertainty_factors(cov, *, n, seed):
     return out
 
 
-def apply_uncertainty(params, factors):
+def apply_uncertainty(params: PassengerParameters,
+                      factors: Mapping[str, float]) -> PassengerParameters:
     """Parameters with the group factors applied.
 
     Parameters
@@ -359,19 +367,22 @@ def apply_uncertainty(params, factors):
     return params.replace(**ch)
 
 
-def sample_uncertainty(params=None, *, cov, n, seed):
+def sample_uncertainty(params: PassengerParameters | None = None, *,
+                       cov: float | Mapping[str, float], n: int,
+                       seed: int | np.random.SeedSequence | np.random.Generator | None
+                       ) -> tuple[list[PassengerParameters], dict[str, np.ndarray]]:
     """Monte Carlo samples of the passenger with uncertain stiffness and damping.
 
     Parameters
     ----------
     params : PassengerParameters, optional
         Nominal parameters (default the paper's; may be a scaled variant).
-    cov : float or mapping
+    cov : float or mapping, keyword-only
         Coefficient of variation per group (see :func:`uncertainty_factors`).
     n : int, keyword-only
         Number of samples.
-    seed : int or numpy.random.SeedSequence or numpy.random.Generator, keyword-only
-        Seed (same seed, same samples).
+    seed : int, numpy.random.SeedSequence, numpy.random.Generator or None, keyword-only
+        Seed (same seed, same samples; None: not reproducible).
 
     Returns
     -------

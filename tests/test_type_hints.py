@@ -41,8 +41,6 @@ MODULES = (
 #: Modules (where the callables are defined) not annotated yet: skipped, listed explicitly.
 #: ``passenger_ocp.ocp`` and ``passenger_ocp.control`` are outside this test altogether.
 NOT_YET_ANNOTATED = (
-    "passenger_ocp.frequency", "passenger_ocp.coupling", "passenger_ocp.conditions",
-    "passenger_ocp.postural", "passenger_ocp.validity", "passenger_ocp.variants",
     "passenger_ocp.report", "passenger_ocp.comfort", "passenger_ocp.identify",
     "passenger_ocp.studies", "passenger_ocp.plotting",
 )
