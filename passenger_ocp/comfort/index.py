@@ -50,13 +50,20 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputShapeError, ParameterError, SignalError
 from ..names import DIRECTIONS, JOINTS
+
+if TYPE_CHECKING:
+    from ridecore.response import TimeResponse
+
+    from ..model import Equilibrium, PassengerModel
 
 __all__ = [
     "INTERNAL_JOINTS",
@@ -83,14 +90,15 @@ def _term_name(joint, direction):
     return f"{joint}_{direction}"
 
 
-def comfort_terms(joints=None, directions=None):
+def comfort_terms(joints: str | Sequence[str] | None = None,
+                  directions: str | Sequence[str] | None = None) -> tuple[tuple[str, str], ...]:
     """The ``(joint, direction)`` pairs of the index, validated.
 
     Parameters
     ----------
-    joints : sequence of str, optional
+    joints : str or sequence of str, optional
         Joints (default :data:`INTERNAL_JOINTS`); any of :data:`passenger_ocp.names.JOINTS`.
-    directions : sequence of str, optional
+    directions : str or sequence of str, optional
         Directions (default all three: axial, shear, rotary).
 
     Returns
@@ -133,14 +141,16 @@ def _as_names(sel, what):
     return out
 
 
-def comfort_weights(model, *, joints=None, directions=None, weights=None):
+def comfort_weights(model: PassengerModel, *, joints: str | Sequence[str] | None = None,
+                    directions: str | Sequence[str] | None = None,
+                    weights: str | Mapping[str, float] | None = None) -> dict[str, float]:
     """Weight of every term of the index.
 
     Parameters
     ----------
     model : PassengerModel
         Supplies the nominal stiffness ``model.p`` (``k_<direction>_<joint>``).
-    joints, directions : sequence of str, optional
+    joints, directions : str or sequence of str, optional
         See :func:`comfort_terms`.
     weights : None, 'stiffness', 'unit' or mapping, optional
         ``None``/``'stiffness'``: ``k/2`` (J/m^2, J/rad^2). ``'unit'``: 1. A mapping
@@ -188,7 +198,9 @@ def comfort_weights(model, *, joints=None, directions=None, weights=None):
     return out
 
 
-def comfort_reference(model, eq=None, *, p=None, joints=None, directions=None):
+def comfort_reference(model: PassengerModel, eq: Equilibrium | ArrayLike | None = None, *,
+                      p: ArrayLike | None = None, joints: str | Sequence[str] | None = None,
+                      directions: str | Sequence[str] | None = None) -> dict[str, float]:
     """Static-equilibrium values ``q_jd^eq`` of the selected terms (m, rad).
 
     Parameters
@@ -199,6 +211,8 @@ def comfort_reference(model, eq=None, *, p=None, joints=None, directions=None):
     p : array_like, optional
         Parameter vector of the design (default ``model.p``); used for the default
         equilibrium and the output function.
+    joints, directions : str or sequence of str, optional, keyword-only
+        See :func:`comfort_terms`.
 
     Returns
     -------
@@ -251,7 +265,7 @@ class ComfortIndex:
     window: tuple
     units: str
 
-    def table(self):
+    def table(self) -> str:
         """A multi-line text table: one row per joint, one column per direction."""
         joints = list(self.per_joint)
         dirs = list(self.per_direction)
@@ -267,7 +281,7 @@ class ComfortIndex:
         return "\n".join(lines) + f"\n[{self.units}, mean over t = {self.window[0]:g}.." \
                                   f"{self.window[1]:g} s]"
 
-    def to_dict(self):
+    def to_dict(self) -> dict[str, Any]:
         """Plain-JSON-able ``dict`` of every field."""
         return {"total": self.total, "terms": dict(self.terms), "per_joint": dict(self.per_joint),
                 "per_direction": dict(self.per_direction), "weights": dict(self.weights),
@@ -289,8 +303,12 @@ def _result_time(result):
     return t
 
 
-def comfort_index(result, model, *, eq=None, p=None, joints=None, directions=None,
-                  weights=None, window=None):
+def comfort_index(result: TimeResponse | Mapping[str, ArrayLike], model: PassengerModel, *,
+                  eq: Equilibrium | ArrayLike | None = None, p: ArrayLike | None = None,
+                  joints: str | Sequence[str] | None = None,
+                  directions: str | Sequence[str] | None = None,
+                  weights: str | Mapping[str, float] | None = None,
+                  window: tuple[float, float] | None = None) -> ComfortIndex:
     """Internal-displacement index of a simulation result.
 
     Parameters
@@ -306,7 +324,7 @@ def comfort_index(result, model, *, eq=None, p=None, joints=None, directions=Non
         ``model.equilibrium(p=p)``). Pass the equilibrium of the design that was simulated.
     p : array_like, optional
         Parameter vector of the simulated design (for the default ``eq``).
-    joints, directions : sequence of str, optional
+    joints, directions : str or sequence of str, optional
         Terms (default :data:`INTERNAL_JOINTS` x all directions).
     weights : None, 'stiffness', 'unit' or mapping, optional
         See :func:`comfort_weights`.
@@ -382,7 +400,10 @@ class ComfortIntegrand:
     weights: tuple
 
 
-def comfort_integrand(model, *, joints=None, directions=None, weights=None, smooth=True):
+def comfort_integrand(model: PassengerModel, *, joints: str | Sequence[str] | None = None,
+                      directions: str | Sequence[str] | None = None,
+                      weights: str | Mapping[str, float] | None = None,
+                      smooth: bool = True) -> ComfortIntegrand:
     """The integrand of the index as CasADi functions, for optimal control.
 
     The index over a horizon ``T`` is ``(1/T) * integral of L dt`` with

@@ -59,17 +59,25 @@ factors :data:`MULTIPLYING_FACTORS` and the comfort reactions of Annex C
 acceleration signals of a simulation or optimal-control result.
 """
 
+from __future__ import annotations
+
 import functools
 import math
 import re
 import warnings
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputShapeError, ParameterError, SignalError
+
+if TYPE_CHECKING:
+    import control
+    import xarray
 
 
 def _scipy_signal():
@@ -207,7 +215,7 @@ _PARAMETERS = {
 WEIGHTING_NAMES = tuple(sorted(_PARAMETERS))
 
 
-def weighting_parameters(name):
+def weighting_parameters(name: str | WeightingParameters) -> WeightingParameters:
     """Return the :class:`WeightingParameters` of a weighting.
 
     Parameters
@@ -235,7 +243,7 @@ def weighting_parameters(name):
 _NOMINAL_MANTISSA = (1.0, 1.25, 1.6, 2.0, 2.5, 3.15, 4.0, 5.0, 6.3, 8.0)
 
 
-def third_octave_frequencies(band_numbers, *, nominal=False):
+def third_octave_frequencies(band_numbers: ArrayLike, *, nominal: bool = False) -> np.ndarray:
     """One-third-octave band centre frequencies (IEC 61260-1 base-10 system).
 
     Parameters
@@ -326,7 +334,8 @@ def _check_fs(fs):
     return v
 
 
-def weighting(name, f, *, high_pass=True, low_pass=True):
+def weighting(name: str | WeightingParameters, f: ArrayLike, *, high_pass: bool = True,
+              low_pass: bool = True) -> complex | np.ndarray:
     """Complex frequency response of a weighting, :math:`H(j 2 \\pi f)`.
 
     Parameters
@@ -369,7 +378,8 @@ def _polynomials(params, high_pass, low_pass):
     return num, den
 
 
-def weighting_tf(name, *, high_pass=True, low_pass=True, inputs="u", outputs="y"):
+def weighting_tf(name: str | WeightingParameters, *, high_pass: bool = True, low_pass: bool = True,
+                 inputs: str = "u", outputs: str = "y") -> control.TransferFunction:
     """The weighting as a python-control ``TransferFunction`` (continuous time, s in rad/s).
 
     Parameters
@@ -425,11 +435,11 @@ class WeightingStateSpace:
     state_names: tuple = field(default=())
 
     @property
-    def nx(self):
+    def nx(self) -> int:
         """Number of states."""
         return self.A.shape[0]
 
-    def frequency_response(self, f):
+    def frequency_response(self, f: ArrayLike) -> complex | np.ndarray:
         """Complex response ``C (j 2 pi f I - A)^-1 B + D`` at frequencies ``f`` in Hz."""
         fa = _finite_array(f, "frequency f")
         flat = fa.reshape(-1)
@@ -441,7 +451,7 @@ class WeightingStateSpace:
         out = out.reshape(fa.shape)
         return out[()] if out.ndim == 0 else out
 
-    def casadi_function(self, *, function_name=None):
+    def casadi_function(self, *, function_name: str | None = None) -> ca.Function:
         """Build ``ca.Function(name, [x, u], [xdot, y], ['x', 'u'], ['xdot', 'y'])``.
 
         Parameters
@@ -465,7 +475,7 @@ class WeightingStateSpace:
         y = ca.mtimes(ca.DM(self.C), x) + float(self.D[0, 0]) * u
         return ca.Function(fname, [x, u], [xdot, y], ["x", "u"], ["xdot", "y"])
 
-    def to_control(self, *, inputs="u", outputs="y"):
+    def to_control(self, *, inputs: str = "u", outputs: str = "y") -> control.StateSpace:
         """The realization as a ``control.StateSpace`` with named signals and states."""
         import control
 
@@ -484,7 +494,8 @@ def _section_ss(b, a):
     return A, B, C, D
 
 
-def weighting_state_space(name, *, high_pass=True, low_pass=True):
+def weighting_state_space(name: str | WeightingParameters, *, high_pass: bool = True,
+                          low_pass: bool = True) -> WeightingStateSpace:
     """Scaled state-space realization of a weighting (see :class:`WeightingStateSpace`).
 
     Parameters
@@ -518,7 +529,8 @@ def weighting_state_space(name, *, high_pass=True, low_pass=True):
                                tuple(names))
 
 
-def weighting_ss(name, *, high_pass=True, low_pass=True, inputs="u", outputs="y"):
+def weighting_ss(name: str | WeightingParameters, *, high_pass: bool = True, low_pass: bool = True,
+                 inputs: str = "u", outputs: str = "y") -> control.StateSpace:
     """The weighting as a python-control ``StateSpace`` (the scaled cascade realization).
 
     Parameters
@@ -538,7 +550,9 @@ def weighting_ss(name, *, high_pass=True, low_pass=True, inputs="u", outputs="y"
         inputs=inputs, outputs=outputs)
 
 
-def casadi_weighting_filter(name, *, high_pass=True, low_pass=True, function_name=None):
+def casadi_weighting_filter(name: str | WeightingParameters, *, high_pass: bool = True,
+                            low_pass: bool = True,
+                            function_name: str | None = None) -> ca.Function:
     """CasADi state-space filter of a weighting, to append to an optimal-control model.
 
     Returns ``ca.Function(name, [x, u], [xdot, y], ['x', 'u'], ['xdot', 'y'])`` of the
@@ -590,7 +604,8 @@ def _sos_cached(params, fs, prewarp, high_pass, low_pass):
     return np.array(rows)
 
 
-def weighting_sos(name, fs, *, prewarp=True, high_pass=True, low_pass=True):
+def weighting_sos(name: str | WeightingParameters, fs: float, *, prewarp: bool = True,
+                  high_pass: bool = True, low_pass: bool = True) -> np.ndarray:
     """Digital second-order sections of a weighting (bilinear transform).
 
     Each analog section is mapped with the bilinear transform, prewarped at its own
@@ -672,7 +687,8 @@ def _oversampling(params, fs, high_pass, low_pass):
     return _OVERSAMPLING_CANDIDATES[-1], err
 
 
-def oversampling_factor(name, fs, *, high_pass=True, low_pass=True):
+def oversampling_factor(name: str | WeightingParameters, fs: float, *, high_pass: bool = True,
+                        low_pass: bool = True) -> tuple[int, float]:
     """Oversampling factor :func:`weight_signal` uses, and the accuracy it achieves.
 
     The factor is the smallest of 1, 2, 4, ..., 64 for which the digital chain
@@ -704,8 +720,9 @@ def oversampling_factor(name, fs, *, high_pass=True, low_pass=True):
 _FILTER_METHODS = ("oversampled", "bilinear")
 
 
-def weight_signal(a, fs, name, *, method="oversampled", axis=-1, high_pass=True,
-                  low_pass=True):
+def weight_signal(a: ArrayLike, fs: float, name: str | WeightingParameters, *,
+                  method: str = "oversampled", axis: int = -1, high_pass: bool = True,
+                  low_pass: bool = True) -> np.ndarray:
     """Frequency-weight a sampled signal with an ISO 2631-1 / ISO 8041-1 weighting.
 
     The filter starts at rest (zero initial state) at the first sample, as a
@@ -788,7 +805,7 @@ def _scalar(v):
     return float(v) if np.ndim(v) == 0 else v
 
 
-def rms(a_w):
+def rms(a_w: ArrayLike) -> float | np.ndarray:
     """Weighted r.m.s. value, ISO 2631-1 Eq. (1): ``sqrt(1/T int a_w^2 dt)``.
 
     Parameters
@@ -821,7 +838,8 @@ def _check_tau(integration_time):
     return v
 
 
-def running_rms(a_w, fs, *, integration_time=1.0, method="linear"):
+def running_rms(a_w: ArrayLike, fs: float, *, integration_time: float = 1.0,
+                method: str = "linear") -> np.ndarray:
     """Running r.m.s. value, ISO 2631-1 6.3.1.
 
     ``'linear'`` (Eq. (4)): ``a_w(t0) = sqrt(1/tau int_{t0-tau}^{t0} a_w^2 dt)``,
@@ -867,7 +885,8 @@ def running_rms(a_w, fs, *, integration_time=1.0, method="linear"):
     return np.sqrt(np.maximum(ms, 0.0))
 
 
-def mtvv(a_w, fs, *, integration_time=1.0, method="linear"):
+def mtvv(a_w: ArrayLike, fs: float, *, integration_time: float = 1.0,
+         method: str = "linear") -> float | np.ndarray:
     """Maximum transient vibration value, ISO 2631-1 Eq. (6): max of :func:`running_rms`.
 
     Parameters
@@ -902,7 +921,7 @@ def mtvv(a_w, fs, *, integration_time=1.0, method="linear"):
     return _scalar(np.max(r, axis=-1))
 
 
-def vdv(a_w, fs):
+def vdv(a_w: ArrayLike, fs: float) -> float | np.ndarray:
     """Fourth-power vibration dose value, ISO 2631-1 Eq. (8): ``(int a_w^4 dt)^(1/4)``.
 
     Parameters
@@ -922,7 +941,7 @@ def vdv(a_w, fs):
     return _scalar((np.sum(x ** 4, axis=-1) / fs) ** 0.25)
 
 
-def crest_factor(a_w):
+def crest_factor(a_w: ArrayLike) -> float | np.ndarray:
     """Crest factor, ISO 2631-1 6.2.1: max ``|a_w|`` divided by the r.m.s. value.
 
     Parameters
@@ -981,7 +1000,8 @@ MULTIPLYING_FACTORS = {
 }
 
 
-def multiplying_factor(position, axis, *, purpose="comfort"):
+def multiplying_factor(position: str, axis: str, *,
+                       purpose: str = "comfort") -> tuple[str, float]:
     """Weighting and multiplying factor of ISO 2631-1 for a position and axis.
 
     Parameters
@@ -1013,7 +1033,7 @@ def multiplying_factor(position, axis, *, purpose="comfort"):
     return MULTIPLYING_FACTORS[key]
 
 
-def vibration_total_value(values, factors=None):
+def vibration_total_value(values: ArrayLike, factors: ArrayLike | None = None) -> float:
     """Vibration total value, ISO 2631-1 Eq. (9): ``sqrt(sum (k_i a_wi)^2)``.
 
     Parameters
@@ -1048,7 +1068,7 @@ COMFORT_REACTIONS = (
 )
 
 
-def comfort_reaction(a_v):
+def comfort_reaction(a_v: float) -> tuple[str, ...]:
     """Likely comfort reactions of ISO 2631-1 Annex C for a vibration total value.
 
     The Annex C bands overlap; every band with ``lower <= a_v < upper`` is returned
@@ -1083,7 +1103,8 @@ _ACC_RE = re.compile(r"^(?P<loc>.+)_acc_(?P<axis>[xyz])$")
 _ROT_RE = re.compile(r"^(?P<loc>.+)_alpha(?:_(?P<axis>[xyz]))?$")
 
 
-def default_comfort_channels(names, *, body_segments=False):
+def default_comfort_channels(names: Iterable[str], *, body_segments: bool = False
+                             ) -> dict[str, tuple[str, float]]:
     """Comfort weightings and factors for signal names of the passenger model.
 
     Names ``<position>_acc_<x|y|z>`` (m/s^2) at the ISO 2631-1 positions ``seat``,
@@ -1192,7 +1213,7 @@ class ComfortReport:
             raise SignalError("no signals selected for the total value")
         return names
 
-    def total_value(self, names=None, *, metric="rms"):
+    def total_value(self, names: Iterable[str] | None = None, *, metric: str = "rms") -> float:
         """Vibration total value (ISO 2631-1 Eq. (9)) of the k-weighted values of ``names``.
 
         Parameters
@@ -1224,7 +1245,7 @@ class ComfortReport:
                                   f"the integration time ({self.integration_time:g} s)")
         return vibration_total_value(vals)
 
-    def comfort_reaction(self, names=None):
+    def comfort_reaction(self, names: Iterable[str] | None = None) -> tuple[str, ...]:
         """Annex C comfort reactions of :meth:`total_value` (r.m.s.) of ``names``."""
         return comfort_reaction(self.total_value(names))
 
@@ -1254,8 +1275,10 @@ def _extract(result, fs):
     return arrays, _check_fs(fs)
 
 
-def passenger_comfort(result, fs=None, channels=None, *, integration_time=1.0,
-                      settle_time=0.0, method="oversampled"):
+def passenger_comfort(result: Mapping[str, ArrayLike] | xarray.Dataset, fs: float | None = None,
+                      channels: Mapping[str, tuple[str, float]] | None = None, *,
+                      integration_time: float = 1.0, settle_time: float = 0.0,
+                      method: str = "oversampled") -> ComfortReport:
     """ISO 2631-1 weighted r.m.s., VDV, MTVV and crest factor of named passenger signals.
 
     Parameters
