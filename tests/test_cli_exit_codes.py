@@ -169,7 +169,10 @@ def test_ctrl_c_exits_130_without_traceback(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "passenger_ocp", "study", str(toml),
                              "--allow-evaluator", "study_fixtures:logged_transmissibility",
                              "--no-progress"], cwd=tmp_path, env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            # a test run started in the background of a shell inherits
+                            # SIGINT ignored, and Python keeps an ignored SIGINT ignored
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 60
     while not (tmp_path / "log.jsonl").exists() and time.monotonic() < deadline:
         time.sleep(0.05)
