@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import os
 import tomllib
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from ..conditions import condition as _condition
 from ..errors import InputShapeError, ParameterError
@@ -16,7 +19,7 @@ _CURVE_KEYS = {"name", "file", "quantity", "condition", "weight", "band", "locat
 _FIT_KEYS = {"regularization", "confidence", "max_iter", "tol", "print_level", "hessian"}
 
 
-def load_problem(path):
+def load_problem(path: str | os.PathLike[str]) -> tuple[IdentificationProblem, dict[str, Any]]:
     """Read an identification problem from a TOML file (``docs/fidelity.md``).
 
     Returns
@@ -97,7 +100,7 @@ def load_problem(path):
     return prob, {"solve": fit, "output": str(here / outdir) if outdir else None}
 
 
-def identify_main(argv=None, prog="passenger-ocp identify"):
+def identify_main(argv: Sequence[str] | None = None, prog: str = "passenger-ocp identify") -> int:
     """``passenger-ocp identify CONFIG.toml [-o DIR] [--passenger P]``; returns the exit
     code (0 fitted, 2 IPOPT failed, 3 bad input; errors are raised to the CLI's guard)."""
     from .._cliutil import ArgumentParser, prepare_output_dir, regular_file

@@ -5,9 +5,13 @@ from __future__ import annotations
 import dataclasses
 import fnmatch
 import math
+import os
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..conditions import condition as _condition
 from ..errors import InputShapeError, ParameterError
@@ -181,7 +185,7 @@ class Curve:
 
     # ---- what the model must give ------------------------------------------------------
     @property
-    def output(self):
+    def output(self) -> str:
         """The model output the curve compares with."""
         q = self.quantity
         if q == "stht_vertical":
@@ -193,7 +197,7 @@ class Curve:
         return "seat_pelvis_axial_force" if self.force == "seat_pan" else "floor_load"
 
     @property
-    def sign(self):
+    def sign(self) -> float:
         """Sign between the model output and the data's convention (fore-aft: the model's
         x points rearward, the data's forward)."""
         fore = self.quantity == "stht_fore_aft" or (
@@ -201,17 +205,17 @@ class Curve:
         return -1.0 if fore else 1.0
 
     @property
-    def in_band(self):
+    def in_band(self) -> np.ndarray:
         """Boolean mask of the data frequencies inside the band."""
         return (self.freq >= self.band[0]) & (self.freq <= self.band[1])
 
     @property
-    def complex_data(self):
+    def complex_data(self) -> np.ndarray:
         """The data as complex numbers (magnitude and phase; phase 0 if absent)."""
         ph = np.zeros_like(self.freq) if self.phase is None else np.radians(self.phase)
         return self.magnitude * np.exp(1j * ph)
 
-    def eq40(self, model_response):
+    def eq40(self, model_response: np.ndarray) -> float:
         """Eq. 40 error of model moduli at :attr:`freq` against the data, over the band.
 
         The model is evaluated at the data frequencies, so no interpolation of either
@@ -222,7 +226,7 @@ class Curve:
         e = (np.abs(model_response[sel]) - self.magnitude[sel]) / self.magnitude[sel]
         return float(math.sqrt(np.trapezoid(e ** 2, f) / (f[-1] - f[0])))
 
-    def complex_error(self, model_response):
+    def complex_error(self, model_response: np.ndarray) -> float:
         """Eq. 40 with the complex difference: ``sqrt(int |G - Gd|^2/|Gd|^2 df / df)``."""
         sel = self.in_band
         f = self.freq[sel]
@@ -231,7 +235,7 @@ class Curve:
         return float(math.sqrt(np.trapezoid(e ** 2, f) / (f[-1] - f[0])))
 
 
-def load_curve_csv(path, **meta):
+def load_curve_csv(path: str | os.PathLike[str], **meta: Any) -> Curve:
     """Read a curve from a CSV file (``docs/fidelity.md``, "Data format").
 
     Columns: ``frequency_hz, magnitude[, phase_deg]``, comma or white-space separated;
@@ -344,7 +348,7 @@ class ParameterGroup:
                                      f"0 < low < high, got {self.range!r}")
             object.__setattr__(self, "range", (a, b))
 
-    def multiplier_bounds(self, values):
+    def multiplier_bounds(self, values: ArrayLike) -> tuple[float, float]:
         """``(lower, upper)`` of the multiplier given the members' start values."""
         if self.range is None:
             return self.lower, self.upper
@@ -359,14 +363,14 @@ class ParameterGroup:
                                  f"{self.range[0]:g}-{self.range[1]:g}")
         return lo, hi
 
-    def matches(self, names):
+    def matches(self, names: Sequence[str]) -> list[str]:
         """The entries of ``names`` matched by the members (possibly none)."""
         out = []
         for pat in self.members:
             out += [n for n in names if fnmatch.fnmatchcase(n, pat) and n not in out]
         return out
 
-    def resolve(self, names):
+    def resolve(self, names: Sequence[str]) -> list[str]:
         """The entries of ``names`` this group scales (ParameterError if a member matches
         nothing)."""
         out = []

@@ -4,15 +4,22 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputShapeError, ParameterError, SolverError
 from ..parameters import resolve_passenger
 from ._data import Curve, ParameterGroup
 from ._linear import _ConditionModel, _modal_setup, _response
 from ._result import IdentificationResult
+
+if TYPE_CHECKING:
+    from ..parameters import PassengerParameters
 
 class IdentificationProblem:
     """Fit parameter multipliers to measured curves.
@@ -49,8 +56,10 @@ class IdentificationProblem:
     >>> res.multipliers, res.eq40                                       # doctest: +SKIP
     """
 
-    def __init__(self, curves, parameters, *, passenger=None, regularization=0.0,
-                 confidence=0.95, compiled=False, method="auto"):
+    def __init__(self, curves: Iterable[Curve], parameters: Iterable[ParameterGroup | str], *,
+                 passenger: PassengerParameters | str | Path | None = None,
+                 regularization: float = 0.0, confidence: float = 0.95,
+                 compiled: bool = False, method: str = "auto") -> None:
         curves = list(curves)
         if not curves:
             raise InputShapeError("an identification needs at least one curve")
@@ -61,7 +70,7 @@ class IdentificationProblem:
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
             raise InputShapeError(f"curve names must be unique; repeated: {', '.join(dup)}")
-        groups = []
+        groups: list[ParameterGroup] = []
         for g in parameters:
             groups.append(g if isinstance(g, ParameterGroup) else ParameterGroup(str(g)))
         gnames = [g.name for g in groups]
@@ -84,7 +93,7 @@ class IdentificationProblem:
         self.regularization = float(regularization)
         self.confidence = confidence
         # one model per postural structure, one block function per condition
-        conds = {}
+        conds: dict[str, tuple[Any, list[str]]] = {}
         for c in curves:
             conds.setdefault(c.condition.name, (c.condition, []))
             if conds[c.condition.name][0] != c.condition:
@@ -92,7 +101,7 @@ class IdentificationProblem:
                                       f"{c.condition.name!r}")
             if c.output not in conds[c.condition.name][1]:
                 conds[c.condition.name][1].append(c.output)
-        models = {}
+        models: dict = {}
         self._conds = {}
         for name, (cond, outs) in conds.items():
             self._conds[name] = _ConditionModel(cond, self.base, groups, outs, models)
@@ -126,13 +135,13 @@ class IdentificationProblem:
             w[1:] += 0.5 * np.diff(f)
             w[:-1] += 0.5 * np.diff(f)
             self._weights[c.name] = np.sqrt(c.weight * w / (f[-1] - f[0]))
-        self._cache = {}
+        self._cache: dict = {}
         self.n_residuals = sum((2 if c.fit == "complex" else 1) * int(c.in_band.sum())
                                for c in curves) + (len(groups) if self.regularization else 0)
         self.n_evaluations = {"residual": 0, "jacobian": 0}
 
     @property
-    def ntheta(self):
+    def ntheta(self) -> int:
         """Number of fitted multipliers."""
         return len(self.groups)
 
@@ -171,7 +180,7 @@ class IdentificationProblem:
                 out[c.name] = (T, dT)
         return out
 
-    def responses(self, theta=None):
+    def responses(self, theta: ArrayLike | None = None) -> dict[str, np.ndarray]:
         """Model responses at each curve's data frequencies: ``{curve: complex array}``."""
         th = self._theta(theta)
         return {k: v[0] for k, v in self._responses(th, False).items()}
@@ -213,13 +222,13 @@ class IdentificationProblem:
         r = np.concatenate(r)
         return r, (np.vstack(J) if jac else None)
 
-    def clear_cache(self):
+    def clear_cache(self) -> None:
         """Forget every cached evaluation (residuals, Jacobians, modal decompositions)."""
         self._cache = {}
         for cm in self._conds.values():
             cm._modal = None
 
-    def residuals(self, theta=None):
+    def residuals(self, theta: ArrayLike | None = None) -> np.ndarray:
         """Weighted residual vector ``r(theta)``: ``0.5 |r|^2`` is the objective."""
         th = self._theta(theta)
         key = ("r", th.tobytes())
@@ -232,7 +241,7 @@ class IdentificationProblem:
             self._cache[key] = self._assemble(th, False)[0]
         return self._cache[key]
 
-    def jacobian(self, theta=None):
+    def jacobian(self, theta: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``(r, dr/dtheta)`` with exact derivatives (no finite differences)."""
         th = self._theta(theta)
         key = ("J", th.tobytes())
@@ -242,19 +251,19 @@ class IdentificationProblem:
             self._cache[key] = self._assemble(th, True)
         return self._cache[key]
 
-    def objective(self, theta=None):
+    def objective(self, theta: ArrayLike | None = None) -> float:
         """``0.5 |r(theta)|^2``."""
         r = self.residuals(theta)
         return 0.5 * float(r @ r)
 
-    def gradient(self, theta=None):
+    def gradient(self, theta: ArrayLike | None = None) -> np.ndarray:
         """Exact gradient ``J^T r`` of :meth:`objective`."""
         r, J = self.jacobian(theta)
         return J.T @ r
 
     # ---- solve -------------------------------------------------------------------------
-    def solve(self, *, start=None, max_iter=200, tol=1e-8, print_level=0,
-              hessian="gauss-newton"):
+    def solve(self, *, start: ArrayLike | None = None, max_iter: int = 200, tol: float = 1e-8,
+              print_level: int = 0, hessian: str = "gauss-newton") -> IdentificationResult:
         """Fit with IPOPT (exact gradient, Gauss-Newton Hessian).
 
         Parameters
@@ -386,7 +395,8 @@ def _ipopt_solver(problem, *, max_iter, tol, print_level, hessian):
     return solver
 
 
-def compare(curves, passenger=None):
+def compare(curves: Iterable[Curve], passenger: PassengerParameters | str | Path | None = None
+            ) -> dict[str, dict[str, Any]]:
     """Compare a parameter set with measured curves, without fitting.
 
     Parameters
@@ -416,7 +426,7 @@ def compare(curves, passenger=None):
             for c in prob.curves}
 
 
-def identify(problem, **options):
+def identify(problem: IdentificationProblem, **options: Any) -> IdentificationResult:
     """Solve an :class:`IdentificationProblem` (``problem.solve(**options)``)."""
     if not isinstance(problem, IdentificationProblem):
         raise InputShapeError(f"problem must be an IdentificationProblem, got "

@@ -3,11 +3,21 @@
 from __future__ import annotations
 
 import math
+import os
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputShapeError
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from ._problem import IdentificationProblem
 
 class IdentificationResult:
     """Fitted multipliers, their confidence, the fit per curve.
@@ -40,8 +50,9 @@ class IdentificationResult:
         The starting set with the fitted multipliers applied (passive parameters).
     """
 
-    def __init__(self, problem, theta, *, success=True, status="", iterations=0,
-                 wall_time=0.0, cpu_time=0.0):
+    def __init__(self, problem: IdentificationProblem, theta: ArrayLike, *,
+                 success: bool = True, status: str = "", iterations: int = 0,
+                 wall_time: float = 0.0, cpu_time: float = 0.0) -> None:
         from scipy.special import stdtrit
 
         self.problem = problem
@@ -105,7 +116,7 @@ class IdentificationResult:
         self.params = base.from_vector(passive)
 
     # ---- reporting -----------------------------------------------------------------------
-    def summary(self):
+    def summary(self) -> str:
         """A multi-line report."""
         p = self.problem
         lines = [f"identification: {self.status} after {self.iterations} iterations, "
@@ -123,7 +134,7 @@ class IdentificationResult:
                          + (f"  (complex {100 * ce:.2f} %)" if ce is not None else ""))
         return "\n".join(lines)
 
-    def to_dict(self):
+    def to_dict(self) -> dict[str, Any]:
         """JSON-serializable report."""
         p = self.problem
         return {
@@ -148,8 +159,16 @@ class IdentificationResult:
             "regularization": p.regularization,
         }
 
-    def plot(self, curve, *, ax=None):
+    def plot(self, curve: str, *, ax: Axes | Sequence[Axes] | None = None) -> Figure:
         """Plot data and fitted model of one curve (modulus; phase if the data have one).
+
+        Parameters
+        ----------
+        curve : str
+            Name of the curve.
+        ax : matplotlib.axes.Axes or sequence of Axes, optional, keyword-only
+            Where to draw: the modulus on the first axes, the phase (data with a phase)
+            on the second; default a new figure.
 
         Returns
         -------
@@ -190,8 +209,14 @@ class IdentificationResult:
         axes[-1].set_xlabel("frequency (Hz)")
         return fig
 
-    def write(self, directory):
-        """Write ``report.json``, ``fitted_parameters.toml`` and ``fit_<curve>.png``."""
+    def write(self, directory: str | os.PathLike[str]) -> list[Path]:
+        """Write ``report.json``, ``fitted_parameters.toml`` and ``fit_<curve>.png``.
+
+        Returns
+        -------
+        list of pathlib.Path
+            The files written.
+        """
         import json
 
         import matplotlib
