@@ -21,7 +21,18 @@ import html
 import math
 import platform
 import sys
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    import os
+
+    import xarray
+
+    from .ocp.problem import DesignProblem
+    from .ocp.result import DesignResult
+    from .ocp.speed import SpeedProblem
 
 __all__ = ["design_report", "study_report", "verified_metrics", "summary_units", "config_toml",
            "objective_unit", "package_versions", "verdicts"]
@@ -42,7 +53,7 @@ img{max-width:100%;border:1px solid #e0e0e0}
 # ------------------------------------------------------------------------------------------
 # units and metrics
 # ------------------------------------------------------------------------------------------
-def objective_unit(problem):
+def objective_unit(problem: DesignProblem | SpeedProblem) -> str:
     """Unit of a design problem's objective: ``'J'`` for the comfort index (and sums of
     it), the objective's own ``unit`` attribute when it has one, else ``'-'``."""
     obj = getattr(problem, "objective", None)
@@ -79,7 +90,7 @@ def _first_runs(result):
     return [opt.result] if opt is not None else []
 
 
-def verified_metrics(result):
+def verified_metrics(result: DesignResult) -> list[dict[str, Any]]:
     """Every verified metric of a design or speed-planning result.
 
     Returns
@@ -162,7 +173,7 @@ def _num(v):
     return f if math.isfinite(f) else None
 
 
-def summary_units(result):
+def summary_units(result: DesignResult) -> dict[str, Any]:
     """Units of the entries of a design's ``summary.json`` (``result.to_dict()``), as
     the ``units`` entry written next to them: ``{entry: unit or {name: unit}}``."""
     from .plotting.design import parameter_units
@@ -185,7 +196,7 @@ def summary_units(result):
             "backoff": cu}
 
 
-def verdicts(result):
+def verdicts(result: DesignResult) -> list[tuple[str, Any]]:
     """``[(label, verdict)]`` of every validity verdict of a result (the result's own
     ``verdict`` and those of its verified runs); empty when none was assessed."""
     out = []
@@ -204,7 +215,7 @@ def verdicts(result):
     return out
 
 
-def package_versions():
+def package_versions() -> dict[str, str]:
     """``{package: version}`` of Python, the platform and the packages a run uses."""
     from importlib import metadata
 
@@ -291,7 +302,7 @@ _CAPTIONS = {
 }
 
 
-def config_toml(config):
+def config_toml(config: Mapping[str, Any] | str | None) -> str | None:
     """A configuration dict as TOML text (None entries dropped; a string is returned as
     it is)."""
     if config is None:
@@ -387,8 +398,11 @@ def _plots_section(directory, plots, animations):
 # ------------------------------------------------------------------------------------------
 # design report
 # ------------------------------------------------------------------------------------------
-def design_report(result, path, *, config=None, command=None, title=None, plots=None,
-                  animations=None):
+def design_report(result: DesignResult, path: str | os.PathLike[str], *,
+                  config: Mapping[str, Any] | str | None = None, command: str | None = None,
+                  title: str | None = None,
+                  plots: Sequence[str | os.PathLike[str]] | None = None,
+                  animations: Sequence[str | os.PathLike[str]] | None = None) -> Path:
     """Write the HTML report of a finished design.
 
     Parameters
@@ -519,7 +533,9 @@ def _constraints_section(result):
 # ------------------------------------------------------------------------------------------
 # study report
 # ------------------------------------------------------------------------------------------
-def study_report(ds, path, *, config=None, command=None, title=None):
+def study_report(ds: xarray.Dataset, path: str | os.PathLike[str], *,
+                 config: Mapping[str, Any] | str | None = None, command: str | None = None,
+                 title: str | None = None) -> Path:
     """Write the HTML report of a parameter study's results.
 
     Parameters
