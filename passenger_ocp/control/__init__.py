@@ -20,6 +20,8 @@
 * :mod:`~passenger_ocp.control.simulation` -- the controller on the exact nonlinear
   vehicle + passenger over a road, with saturation and sensor noise
   (:func:`simulate_closed_loop`);
+* :mod:`~passenger_ocp.control.mpc` -- linear MPC with force and stroke constraints on a
+  reduced discrete plant, QP by a CasADi conic plugin (:func:`mpc`, :class:`MPCLaw`);
 * :mod:`~passenger_ocp.control.codegen` -- dependency-free C code of controllers and
   models with a test harness (:func:`export_c`, :func:`compile_harness`).
 
@@ -32,6 +34,7 @@ from .codegen import (CExport, compile_harness, controller_function, export_c,
                       model_functions, run_harness)
 from .controller import Controller, closed_loop, h2_norm, state_projection
 from .lqr import lqr
+from .mpc import MPCLaw, balancing_projection, mpc
 from .plant import ControlPlant, control_plant, plant_inputs, plant_outputs
 from .reduction import ReducedModel, balanced_truncation, hankel_singular_values
 from .simulation import ClosedLoopRun, simulate_closed_loop
@@ -62,6 +65,9 @@ __all__ = [
     "h2_synthesis",
     "ClosedLoopRun",
     "simulate_closed_loop",
+    "mpc",
+    "MPCLaw",
+    "balancing_projection",
     "CExport",
     "controller_function",
     "model_functions",

@@ -45,6 +45,9 @@ class Controller:
         Design numbers (gains, weights, closed-loop norms, margins).
     plant : ControlPlant
         The plant it was designed on.
+    step : callable or None
+        For a sampled controller whose law is not its linear ``sys`` (MPC): ``step(xk, m)
+        -> (u, xk_next)`` at each sample; ``sys`` is then the unconstrained law.
     """
 
     sys: object
@@ -53,6 +56,13 @@ class Controller:
     name: str
     report: Mapping
     plant: object = None
+    step: object = None
+
+    @property
+    def sample_time(self):
+        """The sample time (s) of a discrete controller, None for a continuous one."""
+        dt = self.sys.dt
+        return None if dt in (None, 0) or dt is True else float(dt)
 
     def __repr__(self):
         return (f"Controller({self.name!r}, {self.sys.nstates} states, measurements="
@@ -136,6 +146,10 @@ def closed_loop(plant, controller, *, name=None):
     """
     import control
 
+    if controller.sample_time is not None:
+        raise ParameterError(f"controller {controller.name!r} is sampled (dt = "
+                             f"{controller.sample_time:g} s): the linear closed loop here is "
+                             f"continuous; simulate it with simulate_closed_loop")
     if tuple(controller.controls) != tuple(plant.controls):
         raise SignalError(f"the controller drives {list(controller.controls)}, the plant's "
                           f"controls are {list(plant.controls)}")

@@ -35,6 +35,45 @@ from .controller import Controller, _check_controls
 __all__ = ["lqr"]
 
 
+def _cost_matrices(plant, performance, control_weight, control_scales):
+    """``(Q, R, N, F, scales)`` of the Bryson-scaled cost on ``plant.sys``'s state."""
+    rho = finite_number("control_weight", control_weight, positive=True)
+    if not isinstance(performance, Mapping) or not performance:
+        raise ParameterError("performance must be a non-empty mapping {output: scale}")
+    outs = list(plant.outputs)
+    scales = {}
+    for n, v in performance.items():
+        full = plant.resolve(n)
+        if full not in outs:
+            raise SignalError(f"performance signal {n!r} is not an output of the plant; "
+                              f"outputs: {', '.join(outs)}")
+        scales[full] = finite_number(f"the scale of {n!r}", v, positive=True)
+    performance = scales
+    fu = []
+    given = dict(control_scales or {})
+    given = {plant.resolve(c): v for c, v in given.items()}
+    for c in plant.controls:
+        if c in given:
+            fu.append(finite_number(f"the scale of {c!r}", given[c], positive=True))
+        elif c in plant.limits and plant.limits[c].max_force is not None:
+            fu.append(plant.limits[c].max_force)
+        else:
+            raise ParameterError(f"control {c!r} has no force limit to scale by; give "
+                                 f"control_scales={{{c!r}: ...}}")
+    s = plant.sys
+    nd = len(plant.disturbances)
+    idx = [outs.index(n) for n in performance]
+    W = np.diag([1.0 / scales[n] ** 2 for n in performance])
+    Cz = np.asarray(s.C, dtype=float)[idx]
+    Dz = np.asarray(s.D, dtype=float)[idx][:, nd:]
+    Q = Cz.T @ W @ Cz
+    Q = 0.5 * (Q + Q.T)                               # exactly symmetric
+    R = Dz.T @ W @ Dz + rho * np.diag(1.0 / np.asarray(fu) ** 2)
+    R = 0.5 * (R + R.T)
+    N = Cz.T @ W @ Dz
+    return Q, R, N, fu, scales
+
+
 def lqr(plant, *, performance: Mapping, control_weight: float = 1.0,
         control_scales: Mapping | None = None) -> Controller:
     """LQR state feedback on a (weighted) control plant.
@@ -71,42 +110,14 @@ def lqr(plant, *, performance: Mapping, control_weight: float = 1.0,
     from .weighting import iso_filter
 
     _check_controls(plant)
-    rho = finite_number("control_weight", control_weight, positive=True)
-    if not isinstance(performance, Mapping) or not performance:
-        raise ParameterError("performance must be a non-empty mapping {output: scale}")
-    outs = list(plant.outputs)
-    scales = {}
-    for n, v in performance.items():
-        full = plant.resolve(n)
-        if full not in outs:
-            raise SignalError(f"performance signal {n!r} is not an output of the plant; "
-                              f"outputs: {', '.join(outs)}")
-        scales[full] = finite_number(f"the scale of {n!r}", v, positive=True)
-    performance = scales
-    fu = []
-    given = dict(control_scales or {})
-    given = {plant.resolve(c): v for c, v in given.items()}
-    for c in plant.controls:
-        if c in given:
-            fu.append(finite_number(f"the scale of {c!r}", given[c], positive=True))
-        elif c in plant.limits and plant.limits[c].max_force is not None:
-            fu.append(plant.limits[c].max_force)
-        else:
-            raise ParameterError(f"control {c!r} has no force limit to scale by; give "
-                                 f"control_scales={{{c!r}: ...}}")
+    Q, R, N, fu, scales = _cost_matrices(plant, performance, control_weight,
+                                         control_scales)
+    rho = float(control_weight)
     s = plant.sys
     nd = len(plant.disturbances)
     A = np.asarray(s.A, dtype=float)
     Bu = np.asarray(s.B, dtype=float)[:, nd:]
-    idx = [outs.index(n) for n in performance]
-    W = np.diag([1.0 / scales[n] ** 2 for n in performance])
-    Cz = np.asarray(s.C, dtype=float)[idx]
-    Dz = np.asarray(s.D, dtype=float)[idx][:, nd:]
-    Q = Cz.T @ W @ Cz
-    Q = 0.5 * (Q + Q.T)                               # exactly symmetric
-    R = Dz.T @ W @ Dz + rho * np.diag(1.0 / np.asarray(fu) ** 2)
-    R = 0.5 * (R + R.T)
-    N = Cz.T @ W @ Dz
+    outs = list(plant.outputs)
     K, S, E = control.lqr(A, Bu, Q, R, N)
     K = np.asarray(K)
     # controller: u = -K_p z - K_w x_w, filter copies driven by the measured signals

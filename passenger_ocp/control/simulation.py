@@ -136,10 +136,100 @@ def _measurements(plant, model, names, x, u, x0, u0, p):
     return ca.vertcat(*out)
 
 
+def _integrator(name, x, u, ode, grid, opts, compiled, kind):
+    """CVODES over ``grid`` of ``dx/dt = ode(x, u)`` (``u`` piecewise constant on the grid
+    (``kind='u'``) or a parameter (``kind='p'``)), optionally through generated C code."""
+    if compiled:
+        from ..compiled import compiled_or_none
+
+        rhs = compiled_or_none(ca.Function(f"{name}_rhs", [x, u], [ode]), stacklevel=4)
+        if rhs is not None:
+            xm, um = ca.MX.sym("x", x.numel()), ca.MX.sym("u", u.numel())
+            return ca.integrator(name, "cvodes", {"x": xm, kind: um, "ode": rhs(xm, um)},
+                                 0.0, grid, opts)
+    return ca.integrator(name, "cvodes", {"x": x, kind: u, "ode": ode}, 0.0, grid, opts)
+
+
+def _sampled(controller, model, pv, x, uc_sym, u_of, m_dep, smooth, xs, tg, dt, opts, rng,
+             sig, meas, compiled):
+    """The sampled-data loop: plant over each sample interval with the command held."""
+    k = controller.sys
+    Ts = controller.sample_time
+    if Ts is None:
+        raise InputShapeError(f"controller {controller.name!r} has a step law but a "
+                              f"continuous sys: give its sys the sample time")
+    n_sub = int(round(Ts / dt))
+    if n_sub < 1 or abs(n_sub * dt - Ts) > 1e-9 * Ts:
+        raise InputShapeError(f"the controller's sample time {Ts:g} s must be a whole "
+                              f"multiple of dt = {dt:g} s")
+    n_t = tg.size - 1
+    if n_t % n_sub:
+        raise InputShapeError(f"t_end must be a whole number of sample times {Ts:g} s")
+    if controller.step is not None:
+        law = controller.step
+    else:
+        Ak, Bk, Ck, Dk = (np.asarray(M, dtype=float).reshape(sh) for M, sh in (
+            (k.A, (k.nstates, k.nstates)), (k.B, (k.nstates, k.ninputs)),
+            (k.C, (k.noutputs, k.nstates)), (k.D, (k.noutputs, k.ninputs))))
+
+        def law(xk, mk):
+            return Ck @ xk + Dk @ mk, Ak @ xk + Bk @ mk
+
+    f = (model.dynamics_smooth if smooth else model.dynamics)(x, u_of(uc_sym), pv)
+    grid = tg[1:n_sub + 1]
+    integ = _integrator("sampled_loop", x, uc_sym, f, grid, opts, compiled, "p")
+    mfun = ca.Function("meas", [x, uc_sym], [m_dep])
+    n_s = n_t // n_sub
+    nu = uc_sym.numel()
+    Xs = np.zeros((tg.size, x.numel()))
+    Xk = np.zeros((tg.size, k.nstates))
+    Uc = np.zeros((tg.size, nu))
+    Mm = np.zeros((tg.size, len(meas)))
+    Nn = np.zeros((tg.size, len(meas)))
+    Xs[0] = xs
+    xk = np.zeros(k.nstates)
+    u_prev = np.zeros(nu)
+    sd = np.array([sig.get(n, 0.0) for n in meas])
+    t_ctrl = 0.0
+    tic = time.perf_counter()
+    for i in range(n_s):
+        a = i * n_sub
+        noise = rng.normal(0.0, 1.0, len(meas)) * sd
+        mk = np.asarray(mfun(Xs[a], u_prev)).ravel() + noise
+        t0 = time.perf_counter()
+        try:
+            u, xk_next = law(xk, mk)
+        except SolverError as exc:
+            raise SolverError(f"the controller failed at t = {tg[a]:.4g} s: {exc}",
+                              status=exc.status, stats=exc.stats) from exc
+        t_ctrl += time.perf_counter() - t0
+        u = np.asarray(u, dtype=float).ravel()
+        try:
+            sol = integ(x0=Xs[a], p=u)
+        except RuntimeError as exc:
+            raise SolverError(f"CVODES failed in the closed loop at t = {tg[a]:.4g} s: "
+                              f"{exc}", status=str(exc)) from exc
+        Xs[a + 1:a + n_sub + 1] = np.asarray(sol["xf"]).T
+        Xk[a:a + n_sub] = xk
+        Uc[a:a + n_sub] = u
+        Mm[a:a + n_sub] = mk
+        Nn[a:a + n_sub] = noise
+        xk = np.asarray(xk_next, dtype=float).ravel()
+        u_prev = u
+    wall = time.perf_counter() - tic
+    Xk[-1], Uc[-1], Mm[-1], Nn[-1] = xk, u_prev, Mm[-2], Nn[-2]
+    uf = u_of(uc_sym)
+    io = ca.Function("io", [x, uc_sym], [uf, model.outputs(x, uf, pv)])
+    U, Y = (np.asarray(v).T for v in io.map(tg.size)(Xs.T, Uc.T))
+    X = np.hstack([Xs, Xk])
+    return X, U, Y, Mm, Nn, wall, {"controller_s": t_ctrl, "samples": n_s,
+                                   "sample_time": Ts}
+
+
 def simulate_closed_loop(controller, road, *, t_end: float, dt: float = 0.005,
                          start: float = 0.0, noise=None, seed: int = 0,
                          rtol: float = 1e-6, atol: float = 1e-8, smooth: bool = False,
-                         max_step=None) -> ClosedLoopRun:
+                         max_step=None, compiled: bool = False) -> ClosedLoopRun:
     """Run a controller on the exact nonlinear model of its plant over a road.
 
     Parameters
@@ -163,6 +253,17 @@ def simulate_closed_loop(controller, road, *, t_end: float, dt: float = 0.005,
         Integrate the smooth form.
     max_step : float, optional, keyword-only
         Largest CVODES step (s); default ``dt``.
+    compiled : bool, keyword-only
+        Integrate generated C code of the closed-loop right-hand side and its Jacobian
+        (:func:`passenger_ocp.compiled.compiled`, cached on disk); without a C compiler a
+        warning is issued and CasADi's virtual machine is used.
+
+    A sampled controller (discrete ``sys``, or a ``step`` law such as MPC) runs at its
+    sample time ``Ts`` (a whole multiple of ``dt``): at ``t_k`` it reads the measurements
+    with the force held from the previous sample (sensor noise drawn at the samples),
+    computes ``u_k`` and holds it until ``t_{k+1}``; the plant is integrated over each
+    interval (one CVODES run per sample). ``response.stats['controller_s']`` is then the
+    wall time spent in the controller.
 
     Returns
     -------
@@ -171,7 +272,7 @@ def simulate_closed_loop(controller, road, *, t_end: float, dt: float = 0.005,
     Raises
     ------
     InputShapeError
-        Bad road, grid or noise.
+        Bad road, grid or noise, a sample time that is not a multiple of ``dt``.
     SignalError
         Measurements the model does not have, or a direct feedthrough of a measurement that
         depends on the controls (algebraic loop).
@@ -218,38 +319,46 @@ def simulate_closed_loop(controller, road, *, t_end: float, dt: float = 0.005,
     uc_sym = ca.SX.sym("uc", len(icon))
     m_dep = _measurements(plant, model, meas, x, u_of(uc_sym), x0, u0, pv)
     for j, n in enumerate(meas):
-        if np.any(Dk[:, j] != 0) and ca.depends_on(m_dep[j], uc_sym):
+        if controller.sample_time is None and np.any(Dk[:, j] != 0) and \
+                ca.depends_on(m_dep[j], uc_sym):
             raise SignalError(f"the controller feeds the measurement {n!r} straight through "
                               f"(D_k != 0) but it depends on the controls: an algebraic loop")
     cmd = ca.mtimes(ca.DM(Ck), xk) + ca.mtimes(ca.DM(Dk), m_free + nz)
     uf = u_of(cmd)
     m = ca.substitute(m_dep, uc_sym, cmd) + nz
     f = (model.dynamics_smooth if smooth else model.dynamics)(x, uf, pv)
-    ode = ca.vertcat(f, ca.mtimes(ca.DM(Ak), xk) + ca.mtimes(ca.DM(Bk), m))
     xa = ca.vertcat(x, xk)
     n_t = int(round(t_end / dt))
     tg = np.linspace(0.0, n_t * dt, n_t + 1)
     opts = {"reltol": float(rtol), "abstol": float(atol), "max_num_steps": 10 ** 7,
             "linear_solver": "lapacklu", "linear_solver_options": {"equilibration": False},
             "max_step_size": float(dt if max_step is None else max_step)}
-    integ = ca.integrator("closed_loop", "cvodes", {"x": xa, "u": nz, "ode": ode},
-                          0.0, tg[1:], opts)
     rng = np.random.default_rng(seed)
-    N = np.zeros((tg.size, len(meas)))
-    for j, n in enumerate(meas):
-        if sig.get(n, 0.0) > 0:
-            N[:, j] = rng.normal(0.0, sig[n], tg.size)
     xs = np.asarray(model.equilibrium(pv, speed=speed, distance=float(start)).x)
     xa0 = np.concatenate([xs, np.zeros(k.nstates)])
-    tic = time.perf_counter()
-    try:
-        sol = integ(x0=xa0, u=N[:-1].T)
-    except RuntimeError as exc:
-        raise SolverError(f"CVODES failed in the closed loop: {exc}", status=str(exc)) from exc
-    wall = time.perf_counter() - tic
-    X = np.vstack([xa0, np.asarray(sol["xf"]).T])
-    io = ca.Function("io", [xa, nz], [uf, model.outputs(x, uf, pv), m])
-    U, Y, M = (np.asarray(v).T for v in io.map(tg.size)(X.T, N.T))
+    stats_extra = {}
+    if controller.sample_time is None and controller.step is None:
+        N = np.zeros((tg.size, len(meas)))
+        for j, n in enumerate(meas):
+            if sig.get(n, 0.0) > 0:
+                N[:, j] = rng.normal(0.0, sig[n], tg.size)
+        ode = ca.vertcat(f, ca.mtimes(ca.DM(Ak), xk) + ca.mtimes(ca.DM(Bk), m))
+        integ = _integrator("closed_loop", xa, nz, ode, tg[1:], opts, compiled, "u")
+        tic = time.perf_counter()
+        try:
+            sol = integ(x0=xa0, u=N[:-1].T)
+        except RuntimeError as exc:
+            raise SolverError(f"CVODES failed in the closed loop: {exc}",
+                              status=str(exc)) from exc
+        wall = time.perf_counter() - tic
+        X = np.vstack([xa0, np.asarray(sol["xf"]).T])
+        io = ca.Function("io", [xa, nz], [uf, model.outputs(x, uf, pv), m])
+        U, Y, M = (np.asarray(v).T for v in io.map(tg.size)(X.T, N.T))
+    else:
+        X, U, Y, M, N, wall, stats_extra = _sampled(
+            controller, model, pv, x, uc_sym, u_of, m_dep, smooth, xs, tg, dt, opts, rng,
+            sig, meas, compiled)
+        integ = None
     names_x = tuple(model.state_names) + tuple(f"controller_{s}" for s in k.state_labels)
     names_u = tuple(model.input_names) + tuple(f"noise_{n}" for n in meas)
     names_y = tuple(model.output_names) + tuple(f"measured_{n}" for n in meas)
@@ -258,8 +367,10 @@ def simulate_closed_loop(controller, road, *, t_end: float, dt: float = 0.005,
                        input_names=names_u, output_names=names_y,
                        units={n: units.get(n, "") for n in names_x + names_u + names_y},
                        aliases=getattr(model, "aliases", None), wall_time=wall,
-                       stats={**integ.stats(), "rtol": float(rtol), "atol": float(atol),
-                              "smooth": bool(smooth), "speed": speed},
+                       stats={**(integ.stats() if integ is not None else {}),
+                              **stats_extra, "rtol": float(rtol), "atol": float(atol),
+                              "smooth": bool(smooth), "speed": speed,
+                              "compiled": bool(compiled)},
                        name=f"{model.name}_{controller.name}")
     verdict = None
     msgs = []
