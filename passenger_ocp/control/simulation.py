@@ -232,6 +232,13 @@ def simulate_closed_loop(controller, road, *, t_end: float, dt: float = 0.005,
                          max_step=None, compiled: bool = False) -> ClosedLoopRun:
     """Run a controller on the exact nonlinear model of its plant over a road.
 
+    A sampled controller (discrete ``sys``, or a ``step`` law such as MPC) runs at its
+    sample time ``Ts`` (a whole multiple of ``dt``): at ``t_k`` it reads the measurements
+    with the force held from the previous sample (sensor noise drawn at the samples),
+    computes ``u_k`` and holds it until ``t_{k+1}``; the plant is integrated over each
+    interval (one CVODES run per sample). ``response.stats['controller_s']`` is then the
+    wall time spent in the controller.
+
     Parameters
     ----------
     controller : Controller
@@ -257,13 +264,6 @@ def simulate_closed_loop(controller, road, *, t_end: float, dt: float = 0.005,
         Integrate generated C code of the closed-loop right-hand side and its Jacobian
         (:func:`passenger_ocp.compiled.compiled`, cached on disk); without a C compiler a
         warning is issued and CasADi's virtual machine is used.
-
-    A sampled controller (discrete ``sys``, or a ``step`` law such as MPC) runs at its
-    sample time ``Ts`` (a whole multiple of ``dt``): at ``t_k`` it reads the measurements
-    with the force held from the previous sample (sensor noise drawn at the samples),
-    computes ``u_k`` and holds it until ``t_{k+1}``; the plant is integrated over each
-    interval (one CVODES run per sample). ``response.stats['controller_s']`` is then the
-    wall time spent in the controller.
 
     Returns
     -------
