@@ -41,7 +41,7 @@ MODULES = (
 #: Modules (where the callables are defined) not annotated yet: skipped, listed explicitly.
 #: ``passenger_ocp.ocp`` and ``passenger_ocp.control`` are outside this test altogether.
 NOT_YET_ANNOTATED = (
-    "passenger_ocp.studies", "passenger_ocp.plotting",
+    "passenger_ocp.plotting",
 )
 
 _OUT_OF_SCOPE = ("passenger_ocp.ocp", "passenger_ocp.control")

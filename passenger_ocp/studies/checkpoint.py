@@ -32,11 +32,17 @@ import os
 import time
 import uuid
 import warnings
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .exceptions import StaleCheckpointWarning, StudyError
+
+if TYPE_CHECKING:
+    from .spec import Case, Study
 
 try:  # POSIX advisory locks; released by the kernel when the process dies (even SIGKILL)
     import fcntl
@@ -50,7 +56,7 @@ __all__ = ["CheckpointStore", "CaseResult", "CHECKPOINT_FORMAT", "atomic_write",
 CHECKPOINT_FORMAT = 2
 
 
-def content_sha256(meta, metrics):
+def content_sha256(meta: Mapping[str, Any], metrics: Mapping[str, ArrayLike]) -> str:
     """SHA-256 of a case file's content: its metadata (without the hash itself) and every
     metric array (name, dtype, shape, bytes), in name order."""
     import hashlib
@@ -65,7 +71,7 @@ def content_sha256(meta, metrics):
 
 
 
-def atomic_write(path, write):
+def atomic_write(path: str | os.PathLike[str], write: Callable[[IO[bytes]], object]) -> None:
     """Write a file atomically: temp file in the same directory, fsync, ``os.replace``.
 
     Parameters
@@ -167,7 +173,7 @@ class CheckpointStore:
         The study whose cases are stored.
     """
 
-    def __init__(self, directory, *, study):
+    def __init__(self, directory: str | os.PathLike[str], *, study: Study) -> None:
         self.stale = 0
         self.directory = Path(directory)
         self.cases_dir = self.directory / "cases"
@@ -182,7 +188,7 @@ class CheckpointStore:
     def __exit__(self, *exc):
         self.close()
 
-    def open(self):
+    def open(self) -> None:
         """Create the directory, take the lock, record the definition, clean temp files."""
         self.cases_dir.mkdir(parents=True, exist_ok=True)
         self._lock()
@@ -222,7 +228,7 @@ class CheckpointStore:
                 n += 1
         return n
 
-    def close(self):
+    def close(self) -> None:
         """Release the lock."""
         if self._lock_fh is not None:
             if fcntl is not None:
@@ -249,11 +255,11 @@ class CheckpointStore:
         self._lock_fh = fh
 
     # ---- cases -------------------------------------------------------------------------
-    def path(self, key):
+    def path(self, key: str) -> Path:
         """Path of the file of the case with checkpoint key ``key``."""
         return self.cases_dir / f"{key}.npz"
 
-    def save(self, case, result):
+    def save(self, case: Case, result: CaseResult) -> None:
         """Persist a finished case atomically.
 
         Parameters
@@ -277,7 +283,7 @@ class CheckpointStore:
             arrays[f"metric_{name}"] = value
         atomic_write(self.path(case.key), lambda fh: np.savez(fh, **arrays))
 
-    def load(self, case):
+    def load(self, case: Case) -> CaseResult | None:
         """The checkpointed result of ``case``, or None if it has none.
 
         A file that cannot be read or belongs to another definition is renamed to
@@ -314,7 +320,7 @@ class CheckpointStore:
                           started_utc=meta["started_utc"], finished_utc=meta["finished_utc"],
                           worker=meta["worker"])
 
-    def completed(self, cases):
+    def completed(self, cases: Iterable[Case]) -> dict[str, CaseResult]:
         """Checkpointed results of ``cases`` (dict key -> CaseResult)."""
         present = set(os.listdir(self.cases_dir)) if self.cases_dir.is_dir() else set()
         out = {}

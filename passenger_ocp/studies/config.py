@@ -10,11 +10,17 @@ never runs code it was not allowed to.
 
 from __future__ import annotations
 
+import os
+from collections.abc import Collection
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from ..errors import ParameterError
 from .runner import default_checkpoint_dir
 from .spec import Study, _unknown, run_study
+
+if TYPE_CHECKING:
+    import xarray
 
 __all__ = ["run_study_from_toml", "load_study_toml", "STUDY_KEYS", "RUN_KEYS"]
 
@@ -26,7 +32,9 @@ RUN_KEYS = ("output", "checkpoint_dir", "workers", "scheduler", "parallel", "ret
             "rerun_failed", "connect_timeout", "worker_timeout")
 
 
-def load_study_toml(path, *, valid_parameters=None):
+def load_study_toml(path: str | os.PathLike[str], *,
+                    valid_parameters: Collection[str] | None = None
+                    ) -> tuple[Study, dict[str, Any]]:
     """Read a study TOML file.
 
     Parameters
@@ -83,7 +91,9 @@ def load_study_toml(path, *, valid_parameters=None):
     return study, options
 
 
-def run_study_from_toml(path, *, valid_parameters=None, progress=None):
+def run_study_from_toml(path: str | os.PathLike[str], *,
+                        valid_parameters: Collection[str] | None = None,
+                        progress: bool | None = None) -> xarray.Dataset:
     """Run the study described by a TOML file and write its NetCDF output.
 
     Parameters

@@ -113,6 +113,7 @@ import collections
 import math
 import numbers
 import warnings
+from typing import Any
 
 import numpy as np
 
@@ -211,11 +212,11 @@ VALID_PARAMETERS = {name: frozenset(SCENARIO_PARAMETERS + PASSENGER_PARAMETERS
                                    + VALIDITY_PARAMETERS) for name in DEFAULTS}
 
 _CACHE_SIZE = 8
-_MODELS = collections.OrderedDict()
-_DRIVES = collections.OrderedDict()
+_MODELS: collections.OrderedDict = collections.OrderedDict()
+_DRIVES: collections.OrderedDict = collections.OrderedDict()
 
 
-def clear_caches():
+def clear_caches() -> None:
     """Forget the models and drives cached in this process."""
     _MODELS.clear()
     _DRIVES.clear()
@@ -465,7 +466,7 @@ def _evaluate(case, seed, func):
 # the evaluate functions
 # --------------------------------------------------------------------------------------
 
-def ride_comfort(case, seed):
+def ride_comfort(case: dict[str, Any], seed: int) -> dict[str, Any]:
     """Comfort metrics of one passenger/seat design on one drive (the general evaluator).
 
     Parameters
@@ -494,7 +495,7 @@ def ride_comfort(case, seed):
     return _evaluate(case, seed, "ride_comfort")
 
 
-def seat_hump(case, seed):
+def seat_hump(case: dict[str, Any], seed: int) -> dict[str, Any]:
     """Seat design (``k_seat`` N/m, ``b_seat`` N s/m, ``m_seat`` kg, ...) over a hump.
 
     Same parameters, defaults and metrics as :func:`ride_comfort`.
@@ -502,7 +503,7 @@ def seat_hump(case, seed):
     return _evaluate(case, seed, "seat_hump")
 
 
-def speed_road(case, seed):
+def speed_road(case: dict[str, Any], seed: int) -> dict[str, Any]:
     """``speed`` (m/s) x ISO 8608 ``road_class``: defaults ISO 8608 class C, 20 m/s, 3 s.
 
     Same parameters and metrics as :func:`ride_comfort`; the road is generated from
@@ -511,13 +512,13 @@ def speed_road(case, seed):
     return _evaluate(case, seed, "speed_road")
 
 
-def backrest(case, seed):
+def backrest(case: dict[str, Any], seed: int) -> dict[str, Any]:
     """Backrest inclination (``beta_deg`` deg or ``beta`` rad) x stiffness (``k_backrest``
     N/m, both pads) on the hump (defaults of :func:`ride_comfort`)."""
     return _evaluate(case, seed, "backrest")
 
 
-def index_vs_iso(case, seed):
+def index_vs_iso(case: dict[str, Any], seed: int) -> dict[str, Any]:
     """Designs on hump or ISO road for comparing the index with ISO 2631 a_w and VDV.
 
     Same parameters, defaults and metrics as :func:`ride_comfort` (give ``scenario``).
@@ -525,7 +526,7 @@ def index_vs_iso(case, seed):
     return _evaluate(case, seed, "index_vs_iso")
 
 
-def population(case, seed):
+def population(case: dict[str, Any], seed: int) -> dict[str, Any]:
     """Population variability: ``variant`` (or ``body_mass``, ``stature``) x seat design,
     optionally with ``uncertainty_cov`` and ``mc_seed`` (Monte Carlo passengers).
 

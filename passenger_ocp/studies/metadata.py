@@ -30,7 +30,7 @@ def _dist_version(name):
         return "not installed"
 
 
-def ipopt_version():
+def ipopt_version() -> str:
     """Version of the IPOPT library shipped with casadi, e.g. ``'3.14.19'``.
 
     Calls ``GetIpoptVersion`` (IPOPT >= 3.14) of casadi's bundled ``libipopt`` through
@@ -73,7 +73,7 @@ def _git(args, cwd):
     return out.stdout.strip()
 
 
-def git_revision(path=None):
+def git_revision(path: str | os.PathLike[str] | None = None) -> tuple[str, str]:
     """``git rev-parse HEAD`` of the repository holding ``path`` (default: this package).
 
     Parameters
@@ -114,7 +114,7 @@ def _static_metadata():
     }
 
 
-def environment_metadata():
+def environment_metadata() -> dict[str, str]:
     """Versions and provenance recorded in every results Dataset (dict of str).
 
     Keys: ``passenger_ocp_version, casadi_version, ipopt_version, control_version,

@@ -38,8 +38,9 @@ import sys
 import time
 import traceback as traceback_mod
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -48,6 +49,12 @@ from .checkpoint import CaseResult, CheckpointStore
 from .exceptions import (CaseFailureWarning, SchedulerUnreachableError, StudyDependencyError,
                          StudyError)
 from .metadata import environment_metadata
+
+if TYPE_CHECKING:
+    import distributed
+    import xarray
+
+    from .spec import Study
 
 __all__ = [
     "execute",
@@ -125,7 +132,9 @@ def _invalid_reasons(raw, values):
     return reasons
 
 
-def execute_case(evaluate, case_key, index, arguments, seed, metrics, *, retries=0):
+def execute_case(evaluate: Callable[[dict, int], Mapping[str, Any]], case_key: str, index: int,
+                 arguments: dict[str, Any], seed: int, metrics: Sequence[str], *,
+                 retries: int = 0) -> CaseResult:
     """Evaluate one case, catching its failures; the unit of work sent to workers.
 
     Parameters
@@ -430,7 +439,8 @@ def _run_parallel(study, pending, accept, *, client, retries, worker_timeout, th
 # results
 # --------------------------------------------------------------------------------------
 
-def build_dataset(study, results, *, attrs=None):
+def build_dataset(study: Study, results: Mapping[str, CaseResult], *,
+                  attrs: Mapping[str, Any] | None = None) -> xarray.Dataset:
     """Assemble the labelled results Dataset of ``study``.
 
     Parameters
@@ -505,7 +515,7 @@ def build_dataset(study, results, *, attrs=None):
     return ds
 
 
-def save_results(ds, path):
+def save_results(ds: xarray.Dataset, path: str | os.PathLike[str]) -> Path:
     """Write a results Dataset to NetCDF-4 (h5netcdf engine), atomically.
 
     Parameters
@@ -533,7 +543,7 @@ def save_results(ds, path):
     return path
 
 
-def load_results(path):
+def load_results(path: str | os.PathLike[str]) -> xarray.Dataset:
     """Read a results Dataset written by :func:`save_results` (fully into memory).
 
     Parameters
@@ -549,7 +559,7 @@ def load_results(path):
     return xr.load_dataset(path, engine="h5netcdf")
 
 
-def failed_cases(ds):
+def failed_cases(ds: xarray.Dataset) -> list[dict[str, Any]]:
     """The failed cases of a results Dataset.
 
     Parameters
@@ -574,7 +584,7 @@ def failed_cases(ds):
     return out
 
 
-def default_checkpoint_dir(study, *, root=None):
+def default_checkpoint_dir(study: Study, *, root: str | os.PathLike[str] | None = None) -> Path:
     """Default checkpoint directory: ``<root>/.passenger_ocp_studies/<name>-<fp12>``.
 
     Parameters
@@ -666,9 +676,13 @@ def _check_options(study, *, parallel, n_workers, scheduler, connect_timeout, re
         _check_output(output)
 
 
-def execute(study, *, checkpoint_dir="auto", parallel=True, n_workers=None, scheduler=None,
-            connect_timeout=10.0, worker_timeout=60.0, retries=0, rerun_failed=False,
-            progress=None, output=None, cluster_options=None, threads=None):
+def execute(study: Study, *, checkpoint_dir: str | os.PathLike[str] | None = "auto",
+            parallel: bool = True, n_workers: int | None = None,
+            scheduler: str | distributed.Client | None = None, connect_timeout: float = 10.0,
+            worker_timeout: float = 60.0, retries: int = 0, rerun_failed: bool = False,
+            progress: bool | None = None, output: str | os.PathLike[str] | None = None,
+            cluster_options: Mapping[str, Any] | None = None,
+            threads: int | None = None) -> xarray.Dataset:
     """Run every case of ``study`` not yet checkpointed and return all results (the work
     behind :meth:`Study.run` and :func:`run_study`).
 

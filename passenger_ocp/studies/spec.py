@@ -39,12 +39,15 @@ import json
 import math
 import numbers
 import re
-from collections.abc import Callable, Iterable, Mapping
-from typing import Any
+from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import ParameterError
+
+if TYPE_CHECKING:
+    import xarray
 
 __all__ = [
     "Study",
@@ -164,7 +167,7 @@ def _sha256(obj):
     return hashlib.sha256(_dumps(obj).encode()).hexdigest()
 
 
-def case_seed(study_seed, index):
+def case_seed(study_seed: int, index: int) -> int:
     """Seed of case ``index`` of a study with seed ``study_seed`` (63-bit int).
 
     Equal to ``SeedSequence(study_seed).spawn(2)[1].spawn(n)[index]`` reduced to an
@@ -192,10 +195,10 @@ def case_seed(study_seed, index):
 #: (``name = "module:function"``); they are allowed like the package's own.
 EVALUATOR_ENTRY_POINTS = "passenger_ocp.evaluators"
 
-_ALLOWED = set()          # 'module:qualname' allowed in this process (allow_evaluator)
+_ALLOWED: set[str] = set()  # 'module:qualname' allowed in this process (allow_evaluator)
 
 
-def allow_evaluator(*paths):
+def allow_evaluator(*paths: str) -> None:
     """Allow ``'module:function'`` evaluate paths in study definitions of this process.
 
     A study file or dictionary names its evaluate function as a string; only the
@@ -226,7 +229,7 @@ def _split_path(path):
     return module_name, qualname
 
 
-def registered_evaluators():
+def registered_evaluators() -> dict[str, str]:
     """``{name: 'module:function'}`` of the evaluators a study file may name without an
     allowance: the package's own and the entry-point group's."""
     from . import evaluators
@@ -262,7 +265,7 @@ def _import_without_cwd(module_name):
         sys.path[:] = saved
 
 
-def resolve_callable(path):
+def resolve_callable(path: str) -> Callable[..., Any]:
     """The evaluate function named by ``path`` (a registered name or ``'module:function'``).
 
     Only registered evaluators (:func:`registered_evaluators`) and paths allowed by
@@ -332,7 +335,7 @@ def _tree_sha256(directory):
     return h.hexdigest()
 
 
-def evaluator_identity(fn):
+def evaluator_identity(fn: Callable[..., Any]) -> dict[str, str]:
     """What identifies the code of an evaluate function in checkpoint keys.
 
     Returns
@@ -368,7 +371,7 @@ def evaluator_identity(fn):
     return {"path": path, "source_sha256": digest, "package_version": __version__}
 
 
-def callable_path(fn):
+def callable_path(fn: Callable[..., Any]) -> str:
     """The ``'module:qualname'`` of a module-level callable, checked to import back.
 
     Parameters
@@ -529,7 +532,10 @@ class Sample:
 
     # ---- constructors ---------------------------------------------------------------
     @classmethod
-    def latin_hypercube(cls, ranges, *, n, log=()):
+    def latin_hypercube(cls,
+                        ranges: (Mapping[str, Sequence[float]]
+                                 | Sequence[tuple[str, Sequence[float]]]),
+                        *, n: int, log: Iterable[str] = ()) -> Sample:
         """Latin hypercube sample of ``n`` points.
 
         Parameters
@@ -548,7 +554,8 @@ class Sample:
         return cls(method="lhs", n=n, ranges=ranges, log=tuple(log))
 
     @classmethod
-    def random(cls, ranges, *, n, log=()):
+    def random(cls, ranges: Mapping[str, Sequence[float]] | Sequence[tuple[str, Sequence[float]]],
+               *, n: int, log: Iterable[str] = ()) -> Sample:
         """Independent uniform sample of ``n`` points (see :meth:`latin_hypercube`).
 
         Returns
@@ -558,7 +565,7 @@ class Sample:
         return cls(method="random", n=n, ranges=ranges, log=tuple(log))
 
     @classmethod
-    def from_cases(cls, cases):
+    def from_cases(cls, cases: Iterable[Mapping[str, Any]]) -> Sample:
         """An explicit list of cases, each a mapping ``{parameter: value}``.
 
         Returns
@@ -569,13 +576,13 @@ class Sample:
 
     # ---- queries --------------------------------------------------------------------
     @property
-    def parameter_names(self):
+    def parameter_names(self) -> tuple[str, ...]:
         """Names of the sampled parameters, in order (tuple of str)."""
         if self.method == "cases":
             return tuple(n for n, _ in self.cases[0])
         return tuple(r[0] for r in self.ranges)
 
-    def points(self, rng):
+    def points(self, rng: np.random.Generator) -> list[tuple[tuple[str, Any], ...]]:
         """The sample points as tuples of ``(name, value)`` pairs.
 
         Parameters
@@ -606,7 +613,7 @@ class Sample:
         names = self.parameter_names
         return [tuple(zip(names, map(float, row))) for row in zip(*cols)]
 
-    def to_dict(self):
+    def to_dict(self) -> dict[str, Any]:
         """JSON-friendly dict (inverse of :meth:`from_dict`)."""
         if self.method == "cases":
             return {"method": "cases", "cases": [dict(c) for c in self.cases]}
@@ -623,7 +630,7 @@ class Sample:
                 "log": sorted(self.log)}
 
     @classmethod
-    def from_dict(cls, data):
+    def from_dict(cls, data: Sample | Mapping[str, Any]) -> Sample:
         """Build from ``{'method': ..., 'n': ..., 'ranges': {...}, 'log': [...]}`` or
         ``{'method': 'cases', 'cases': [...]}``; unknown keys raise ParameterError.
 
@@ -680,12 +687,12 @@ class Case:
     key: str
 
     @property
-    def parameters(self):
+    def parameters(self) -> dict[str, Any]:
         """The varied parameter values as a new dict."""
         return dict(self.params)
 
     @property
-    def arguments(self):
+    def arguments(self) -> dict[str, Any]:
         """The dict passed to ``evaluate``: fixed values updated with the varied ones."""
         return {**dict(self.fixed), **dict(self.params)}
 
@@ -852,36 +859,36 @@ class Study:
 
     # ---- derived -----------------------------------------------------------------------
     @property
-    def parameter_names(self):
+    def parameter_names(self) -> tuple[str, ...]:
         """Names of the varied parameters in design order (tuple of str)."""
         if self.grid is not None:
             return tuple(n for n, _ in self.grid)
         return self.sample.parameter_names
 
     @property
-    def dims(self):
+    def dims(self) -> tuple[str, ...]:
         """Dimensions of the results: the grid parameters, or ``('case',)``."""
         return self.parameter_names if self.grid is not None else ("case",)
 
     @property
-    def shape(self):
+    def shape(self) -> tuple[int, ...]:
         """Shape of the results over :attr:`dims` (tuple of int)."""
         if self.grid is not None:
             return tuple(len(v) for _, v in self.grid)
         return (self.sample.n,)
 
     @property
-    def n_cases(self):
+    def n_cases(self) -> int:
         """Number of cases (int)."""
         return math.prod(self.shape)
 
     @property
-    def evaluate_path(self):
+    def evaluate_path(self) -> str:
         """``'module:function'`` of :attr:`evaluate`."""
         return callable_path(self.evaluate)
 
     @functools.cached_property
-    def fingerprint(self):
+    def fingerprint(self) -> str:
         """Hex SHA-256 of everything that determines the results (see class Notes)."""
         design = ({"grid": [[n, list(v)] for n, v in self.grid]} if self.grid is not None
                   else {"sample": self.sample._canonical()})
@@ -891,7 +898,7 @@ class Study:
                         "metrics": sorted(self.metrics), "seed": self.seed})
 
     @functools.cached_property
-    def evaluator_identity(self):
+    def evaluator_identity(self) -> dict[str, str]:
         """:func:`evaluator_identity` of :attr:`evaluate` (part of the fingerprint)."""
         return evaluator_identity(self.evaluate)
 
@@ -913,7 +920,7 @@ class Study:
             out.append(Case(index=i, params=p, fixed=self.fixed, seed=seed, key=key))
         return tuple(out)
 
-    def cases(self):
+    def cases(self) -> tuple[Case, ...]:
         """All cases in index order.
 
         Returns
@@ -923,7 +930,7 @@ class Study:
         return self._cases
 
     # ---- serialisation ---------------------------------------------------------------
-    def to_dict(self):
+    def to_dict(self) -> dict[str, Any]:
         """JSON-friendly definition (inverse of :meth:`from_dict`; no valid_parameters)."""
         out = {"scheme": SCHEME_VERSION, "name": self.name, "description": self.description,
                "evaluate": self.evaluate_path, "metrics": list(self.metrics), "seed": self.seed}
@@ -934,12 +941,13 @@ class Study:
         out["fixed"] = dict(self.fixed)
         return out
 
-    def to_json(self):
+    def to_json(self) -> str:
         """The definition as a JSON string (see :meth:`to_dict`)."""
         return json.dumps(self.to_dict(), allow_nan=False)
 
     @classmethod
-    def from_dict(cls, data, *, valid_parameters=None):
+    def from_dict(cls, data: Mapping[str, Any], *,
+                  valid_parameters: Collection[str] | None = None) -> Study:
         """Build a study from :meth:`to_dict` output (or a TOML table of the same keys).
 
         Parameters
@@ -974,7 +982,7 @@ class Study:
         return cls(data["name"], data["evaluate"], valid_parameters=valid_parameters, **kw)
 
     @classmethod
-    def from_json(cls, text, *, valid_parameters=None):
+    def from_json(cls, text: str, *, valid_parameters: Collection[str] | None = None) -> Study:
         """Inverse of :meth:`to_json` (e.g. from a results file's ``study_definition``).
 
         Returns
@@ -984,12 +992,12 @@ class Study:
         return cls.from_dict(json.loads(text), valid_parameters=valid_parameters)
 
     @property
-    def scheme(self):
+    def scheme(self) -> int:
         """The seeding scheme version (:data:`SCHEME_VERSION`)."""
         return SCHEME_VERSION
 
     # ---- running ----------------------------------------------------------------------
-    def run(self, **options):
+    def run(self, **options: Any) -> xarray.Dataset:
         """Run every case not yet checkpointed and return all results; the keyword options
         are those of :func:`passenger_ocp.studies.runner.execute` (checkpoints, Dask,
         timeouts, retries, output file).
@@ -1003,7 +1011,7 @@ class Study:
         return execute(self, **options)
 
 
-def run_study(study, **options):
+def run_study(study: Study, **options: Any) -> xarray.Dataset:
     """Run ``study`` (a :class:`Study`): :meth:`Study.run`.
 
     Raises
@@ -1016,7 +1024,8 @@ def run_study(study, **options):
     return study.run(**options)
 
 
-def make_study(name, evaluate, *, metrics=None, **options):
+def make_study(name: str, evaluate: str | Callable[[dict, int], Mapping[str, Any]], *,
+               metrics: Sequence[str] | None = None, **options: Any) -> Study:
     """A :class:`Study` of one of the package's evaluators
     (:data:`passenger_ocp.studies.evaluators.EVALUATORS`).
 
