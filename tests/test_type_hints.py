@@ -38,10 +38,10 @@ MODULES = (
     "passenger_ocp.plotting.style",
 )
 
-#: Modules (where the callables are defined) not annotated yet: skipped, listed explicitly.
+#: Modules (where the callables are defined) not annotated yet: skipped, listed explicitly
+#: (none left: every module above is annotated).
 #: ``passenger_ocp.ocp`` and ``passenger_ocp.control`` are outside this test altogether.
-NOT_YET_ANNOTATED = (
-    "passenger_ocp.plotting",
+NOT_YET_ANNOTATED: tuple[str, ...] = (
 )
 
 _OUT_OF_SCOPE = ("passenger_ocp.ocp", "passenger_ocp.control")

@@ -2,13 +2,22 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
 from ..names import JOINTS
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from ridecore.response import TimeResponse
 
 __all__ = ["plot_joint_deviation"]
 
 
-def plot_joint_deviation(result, *, direction="axial", joints=JOINTS, scale=1.0, ax=None,
-                         title=None):
+def plot_joint_deviation(result: TimeResponse, *, direction: str = "axial",
+                         joints: Sequence[str] = JOINTS, scale: float = 1.0,
+                         ax: Axes | None = None, title: str | None = None) -> Axes:
     """Relative-displacement deviation from t[0] at every joint (paper Fig. 15).
 
     Parameters
@@ -18,6 +27,14 @@ def plot_joint_deviation(result, *, direction="axial", joints=JOINTS, scale=1.0,
     joints : sequence of str
     scale : float
         Deviations are divided by ``scale`` (e.g. the impulse area for per-unit values).
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default a new figure).
+    title : str, optional
+        Axes title.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
     """
     import matplotlib.pyplot as plt
 

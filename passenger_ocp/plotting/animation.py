@@ -30,7 +30,10 @@ scale.
 from __future__ import annotations
 
 import math
+import os
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -38,6 +41,15 @@ from ..errors import ParameterError, SignalError
 from ..names import BACKREST_BODY, BACKREST_CONTACTS, BODIES, JOINT_BODIES, JOINTS, MUSCLE_BODY, \
     MUSCLES
 from . import style
+
+if TYPE_CHECKING:
+    from matplotlib.artist import Artist
+
+    from ridecore.response import TimeResponse
+
+    from ..coupling import CoupledModel
+    from ..model import PassengerModel
+    from ..ocp.result import DesignResult
 
 __all__ = ["animate", "Animation", "design_responses", "frame_times", "ffmpeg_available"]
 
@@ -61,14 +73,15 @@ SEAT_DRAWING = {"cushion_depth": 0.08, "seat_mass_depth": 0.012, "pan_depth": 0.
 CAR_DRAWING = {"wheel_radius": 0.31, "front_overhang": 0.9, "rear_overhang": 0.85,
                "floor": 0.30, "roof": 1.45, "view_half_width": 3.4}
 
-def ffmpeg_available():
+def ffmpeg_available() -> bool:
     """True when matplotlib finds ffmpeg (needed for MP4 files)."""
     from matplotlib import animation
 
     return animation.writers.is_available("ffmpeg")
 
 
-def frame_times(t0, t1, *, fps=25.0, slowdown=1.0):
+def frame_times(t0: float, t1: float, *, fps: float = 25.0,
+                slowdown: float = 1.0) -> np.ndarray:
     """Simulation times of the frames of an animation of ``[t0, t1]``.
 
     The animation lasts ``(t1 - t0) * slowdown`` seconds at ``fps`` frames per second:
@@ -278,8 +291,9 @@ def _param(res, names, name, default):
 class Animation:
     """An animation of one or more responses: the figure, its frames and writers.
 
-    Made by :func:`animate`; ``draw(k)`` shows frame ``k``, :meth:`save` writes a GIF
-    or MP4, :meth:`to_html` (via matplotlib) embeds it in a notebook.
+    Made by :func:`animate` (whose keyword arguments the constructor takes, with the
+    responses and their labels as lists); ``draw(k)`` shows frame ``k``, :meth:`save`
+    writes a GIF or MP4, :meth:`to_jshtml` (via matplotlib) embeds it in a notebook.
 
     Attributes
     ----------
@@ -292,8 +306,11 @@ class Animation:
         Per response: ``{'label', 'passenger': Axes, 'car': Axes or None}``.
     """
 
-    def __init__(self, responses, labels, *, fps, slowdown, t_range, exaggerate, model,
-                 trace, ghost, dpi, title, width):
+    def __init__(self, responses: Sequence[TimeResponse], labels: Sequence[str], *,
+                 fps: float, slowdown: float, t_range: tuple[float, float] | None,
+                 exaggerate: float, model: PassengerModel | CoupledModel | None,
+                 trace: str | None, ghost: bool, dpi: float, title: str | None,
+                 width: float | None) -> None:
         from matplotlib import rc_context
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
@@ -531,7 +548,7 @@ class Animation:
         ax.set_xlim(cg[0] - half, cg[0] + half)
 
     # ---- frames ------------------------------------------------------------------------
-    def draw(self, k):
+    def draw(self, k: int) -> list[Artist]:
         """Show frame ``k`` (0 <= k < number of frames); returns the changed artists."""
         if not 0 <= k < len(self.times):
             raise ParameterError(f"frame {k} out of range 0..{len(self.times) - 1}")
@@ -561,13 +578,13 @@ class Animation:
     def __len__(self):
         return len(self.times)
 
-    def frame_rgb(self, k):
+    def frame_rgb(self, k: int) -> np.ndarray:
         """Frame ``k`` rendered as an RGB ``uint8`` array (rows top to bottom)."""
         self.draw(k)
         self.figure.canvas.draw()
         return np.asarray(self.figure.canvas.buffer_rgba())[:, :, :3].copy()
 
-    def pixel(self, column, x, z):
+    def pixel(self, column: int, x: float, z: float) -> tuple[int, int]:
         """Image pixel ``(row, col)`` where the close-up of response ``column`` draws the
         seat-base-frame point ``(x, z)`` (m) in a rendered frame."""
         ax = self.panels[column]["passenger"]
@@ -575,7 +592,8 @@ class Animation:
         height = self.figure.canvas.get_width_height()[1]
         return int(round(height - py)), int(round(px))
 
-    def save(self, path, *, progress=None):
+    def save(self, path: str | os.PathLike[str], *,
+             progress: Callable[[int, int], object] | None = None) -> Path:
         """Write every frame to ``path``: ``.gif`` (Pillow; frame durations are stored in
         1/100 s) or ``.mp4`` (ffmpeg, H.264). Returns the path.
 
@@ -624,7 +642,7 @@ class Animation:
                        optimize=False, disposal=1)
         return path
 
-    def to_jshtml(self):
+    def to_jshtml(self) -> str:
         """The animation as HTML/JavaScript (matplotlib's ``to_jshtml``)."""
         from matplotlib.animation import FuncAnimation
 
@@ -632,7 +650,7 @@ class Animation:
                              interval=1000.0 / self.fps, blit=False)
         return anim.to_jshtml(fps=self.fps)
 
-    def close(self):
+    def close(self) -> None:
         """Free the figure's drawing buffers."""
         self.figure.clear()
 
@@ -666,7 +684,8 @@ def _as_responses(result, labels, scenario):
     return out, labels
 
 
-def design_responses(result, *, scenario=None):
+def design_responses(result: DesignResult, *,
+                     scenario: str | None = None) -> dict[str, TimeResponse]:
     """The verified re-simulations of a design result: ``{'initial': TimeResponse,
     'optimized': TimeResponse}`` for one scenario (default the first).
 
@@ -700,9 +719,15 @@ def design_responses(result, *, scenario=None):
     return out
 
 
-def animate(result, path=None, *, fps=25.0, slowdown=1.0, t_range=None, exaggerate=1.0,
-            labels=None, scenario=None, model=None, trace=None, ghost=True, dpi=80.0,
-            title=None, width=None, progress=None):
+def animate(result: (TimeResponse | str | Path | DesignResult
+                     | Sequence[TimeResponse | str | Path]),
+            path: str | os.PathLike[str] | None = None, *, fps: float = 25.0,
+            slowdown: float = 1.0, t_range: tuple[float, float] | None = None,
+            exaggerate: float = 1.0, labels: Sequence[str] | None = None,
+            scenario: str | None = None, model: PassengerModel | CoupledModel | None = None,
+            trace: str | None = None, ghost: bool = True, dpi: float = 80.0,
+            title: str | None = None, width: float | None = None,
+            progress: Callable[[int, int], object] | None = None) -> Path | Animation:
     """Animate the passenger (and car) of one or more simulations.
 
     Parameters

@@ -7,8 +7,16 @@ speed-planning result and an output directory.
 
 from __future__ import annotations
 
+import os
 import re
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from ..ocp.result import DesignResult
 
 __all__ = ["scenario_names", "save_responses", "animate_design", "file_stem", "quantity",
            "parameter_units", "plot_parameters", "plot_histories", "plot_breakdown",
@@ -16,12 +24,12 @@ __all__ = ["scenario_names", "save_responses", "animate_design", "file_stem", "q
            "write_design_plots", "SPEED_SIGNALS", "QUANTITIES"]
 
 
-def file_stem(name):
+def file_stem(name: object) -> str:
     """``name`` as a file-name part (letters, digits, ``-`` and ``_``; others ``_``)."""
     return re.sub(r"[^A-Za-z0-9_-]+", "_", str(name)).strip("_") or "scenario"
 
 
-def scenario_names(result):
+def scenario_names(result: DesignResult) -> list[str]:
     """Names of the result's scenarios (the speed planner: ``['drive']``)."""
     ver = result.verification.get("optimal")
     return list(ver) if getattr(result, "profile", None) is None else ["drive"]
@@ -45,7 +53,7 @@ def _runs(result):
     return out
 
 
-def save_responses(result, directory):
+def save_responses(result: DesignResult, directory: str | os.PathLike[str]) -> list[Path]:
     """Write every verified re-simulation as ``<directory>/responses/<design>_<scenario>
     .npz`` (:meth:`ridecore.TimeResponse.save`); returns the paths written."""
     d = Path(directory) / "responses"
@@ -57,7 +65,9 @@ def save_responses(result, directory):
     return written
 
 
-def animate_design(result, directory, *, fps=20.0, progress=None, **options):
+def animate_design(result: DesignResult, directory: str | os.PathLike[str], *,
+                   fps: float = 20.0, progress: Callable[[str, int, int], object] | None = None,
+                   **options: Any) -> list[Path]:
     """One GIF per scenario, ``<directory>/animation_<scenario>.gif``: the initial (or
     constant-speed) and the optimized design side by side
     (:func:`passenger_ocp.plotting.animate`); returns the paths written.
@@ -99,7 +109,7 @@ QUANTITIES = {
 }
 
 
-def quantity(signal):
+def quantity(signal: str) -> str:
     """Axis-label quantity of a signal name (``'L5S1_shear'`` -> ``'L5S1 shear'``)."""
     if signal in QUANTITIES:
         return QUANTITIES[signal]
@@ -141,14 +151,14 @@ def _param_units(result):
     return out
 
 
-def parameter_units(result):
+def parameter_units(result: DesignResult) -> dict[str, str]:
     """``{design variable: unit}`` of a design result (``''`` where unknown)."""
     if not hasattr(result, "parameters"):
         return {}
     return _param_units(result)
 
 
-def plot_parameters(result):
+def plot_parameters(result: DesignResult) -> Figure:
     """Every design variable between its bounds, initial and optimized marked (log axis
     position for log-scaled variables); returns the figure."""
     import math
@@ -215,7 +225,7 @@ def _limits_for(result, signal, scenario):
     return out
 
 
-def plot_histories(result, signals):
+def plot_histories(result: DesignResult, signals: Iterable[str]) -> Figure:
     """Small multiples: one row per signal, one column per scenario, the verified initial
     and optimized runs on every panel, constraint limits drawn; returns the figure."""
     from . import style
@@ -286,7 +296,7 @@ def _breakdown_bars(ax, b0, b1, lab0):
     style.label(ax, "index term", "J")
 
 
-def plot_breakdown(result):
+def plot_breakdown(result: DesignResult) -> Figure:
     """Comfort-index terms per joint and direction, one panel per scenario, initial vs
     optimized; returns the figure."""
     from . import style
@@ -310,7 +320,7 @@ def plot_breakdown(result):
     return fig
 
 
-def plot_scenarios(result):
+def plot_scenarios(result: DesignResult) -> Figure:
     """Each scenario's weighted share of the objective, initial vs optimized (verified);
     returns the figure."""
     import numpy as np
@@ -341,7 +351,7 @@ def plot_scenarios(result):
     return fig
 
 
-def plot_speed_profile(result):
+def plot_speed_profile(result: DesignResult) -> Figure:
     """Speed, acceleration (bounds drawn) and road elevation against distance; returns
     the figure."""
     import numpy as np
@@ -374,7 +384,7 @@ def plot_speed_profile(result):
     return fig
 
 
-def plot_speed_histories(result, signals):
+def plot_speed_histories(result: DesignResult, signals: Sequence[str]) -> Figure:
     """Verified time histories of the optimized and the constant-speed (or initial)
     drive; returns the figure."""
     from . import style
@@ -400,7 +410,9 @@ SPEED_SIGNALS = ("vehicle_speed", "vehicle_pitch", "passenger_thorax_theta",
                  "passenger_L5S1_shear", "passenger_L4L5_axial")
 
 
-def write_design_plots(result, directory, *, signals=(), formats=("png",)):
+def write_design_plots(result: DesignResult, directory: str | os.PathLike[str], *,
+                       signals: Iterable[str] = (),
+                       formats: str | Iterable[str] | None = ("png",)) -> list[Path]:
     """Every figure of a design result into ``directory``; returns the paths written.
 
     Design problems: ``parameters``, ``histories`` (``signals`` plus every constrained

@@ -2,16 +2,23 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from ..frequency import FrequencyResponse
 
 from ..errors import InputShapeError, ParameterError
 
 __all__ = ["plot_transmissibility", "reference_curves"]
 
 
-def reference_curves(reference):
+def reference_curves(reference: Any) -> list[tuple[str, np.ndarray, np.ndarray]]:
     """Reference data as a list of ``(label, freq, magnitude)``.
 
     Parameters
@@ -69,8 +76,11 @@ def _pair(freq, mag):
     return f, m
 
 
-def plot_transmissibility(fr, pairs, *, reference=None, labels=None, unit="-", ax=None,
-                          title=None, quantity="transmissibility", peaks=True):
+def plot_transmissibility(fr: FrequencyResponse,
+                          pairs: tuple[str, str] | Sequence[tuple[str, str]], *,
+                          reference: Any = None, labels: Sequence[str] | None = None,
+                          unit: str = "-", ax: Axes | None = None, title: str | None = None,
+                          quantity: str = "transmissibility", peaks: bool = True) -> Axes:
     """Magnitudes of a :class:`~passenger_ocp.frequency.FrequencyResponse` against
     frequency (log axis), with reference data drawn as markers.
 

@@ -17,7 +17,18 @@ Example
 
 from __future__ import annotations
 
+import os
+from collections.abc import Iterable
+from contextlib import AbstractContextManager
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
 
 __all__ = ["DPI", "FORMATS", "COLORS", "DESIGN_STYLE", "RC", "context", "figure", "label", "axis_label",
            "limit", "design_line", "save", "close", "check_formats", "pretty_unit"]
@@ -71,18 +82,18 @@ _UNIT_TEXT = {"m/s^2": "m/s²", "rad/s^2": "rad/s²", "m^2": "m²", "kg m^2": "k
               "m/s^1.75": "m/s^1.75", "N m": "N m", "-": "-", "": "-"}
 
 
-def pretty_unit(unit):
+def pretty_unit(unit: str | None) -> str:
     """The unit as printed on an axis (``'m/s^2'`` -> ``'m/s²'``; empty -> ``'-'``)."""
     unit = "" if unit is None else str(unit)
     return _UNIT_TEXT.get(unit, unit.replace("^2", "²").replace("^3", "³"))
 
 
-def axis_label(quantity, unit):
+def axis_label(quantity: str, unit: str | None) -> str:
     """``'quantity (unit)'``, the form of every axis label."""
     return f"{quantity} ({pretty_unit(unit)})"
 
 
-def label(ax, quantity, unit, *, axis="y"):
+def label(ax: Axes, quantity: str, unit: str | None, *, axis: str = "y") -> str:
     """Label axis ``axis`` ('x' or 'y') of ``ax`` with quantity and unit."""
     text = axis_label(quantity, unit)
     if axis == "x":
@@ -94,7 +105,7 @@ def label(ax, quantity, unit, *, axis="y"):
     return text
 
 
-def context():
+def context() -> AbstractContextManager[None]:
     """A context manager in which new artists take the package style
     (:func:`matplotlib.rc_context` with :data:`RC`)."""
     from matplotlib import rc_context
@@ -102,7 +113,9 @@ def context():
     return rc_context(RC)
 
 
-def figure(nrows=1, ncols=1, *, width=None, height=None, squeeze=True, **kwargs):
+def figure(nrows: int = 1, ncols: int = 1, *, width: float | None = None,
+           height: float | None = None, squeeze: bool = True,
+           **kwargs: Any) -> tuple[Figure, Any]:
     """A new figure in the package style: ``(fig, axes)`` as :func:`plt.subplots`.
 
     Parameters
@@ -114,6 +127,12 @@ def figure(nrows=1, ncols=1, *, width=None, height=None, squeeze=True, **kwargs)
         As :func:`matplotlib.pyplot.subplots` (default True).
     **kwargs
         Passed to :func:`matplotlib.pyplot.subplots` (``sharex`` ...).
+
+    Returns
+    -------
+    fig : matplotlib.figure.Figure
+    axes : matplotlib.axes.Axes or numpy.ndarray of Axes
+        As :func:`matplotlib.pyplot.subplots` returns them.
     """
     import matplotlib.pyplot as plt
     from matplotlib import rc_context
@@ -140,7 +159,8 @@ def _style_axes(ax):
     ax.title.set_size(RC["axes.titlesize"])
 
 
-def limit(ax, value, *, axis="y", text=None, **kwargs):
+def limit(ax: Axes, value: float | None, *, axis: str = "y", text: str | None = None,
+          **kwargs: Any) -> Line2D | None:
     """Draw a constraint limit (red dashed line) at ``value`` on ``ax``; ``text`` labels
     it in the legend (default ``'limit'``). ``value`` None draws nothing."""
     if value is None:
@@ -152,14 +172,14 @@ def limit(ax, value, *, axis="y", text=None, **kwargs):
     return line
 
 
-def design_line(ax, x, y, design, **kwargs):
+def design_line(ax: Axes, x: ArrayLike, y: ArrayLike, design: str, **kwargs: Any) -> Line2D:
     """Plot one design's curve in its role style (:data:`DESIGN_STYLE`)."""
     kw = dict(DESIGN_STYLE.get(design, {"label": design}))
     kw.update(kwargs)
     return ax.plot(x, y, **kw)[0]
 
 
-def check_formats(formats):
+def check_formats(formats: str | Iterable[str] | None) -> tuple[str, ...]:
     """The tuple of requested file formats (``'png'`` always included); ValueError naming
     an unknown one."""
     if formats is None:
@@ -176,7 +196,9 @@ def check_formats(formats):
     return tuple(out)
 
 
-def save(fig, path, *, formats=("png",), dpi=DPI, close_figure=True):
+def save(fig: Figure, path: str | os.PathLike[str], *,
+         formats: str | Iterable[str] | None = ("png",), dpi: float = DPI,
+         close_figure: bool = True) -> list[Path]:
     """Write ``fig`` as ``path.<fmt>`` for every format (PNG at ``dpi``; PDF and SVG are
     vector); returns the list of paths written.
 
@@ -195,7 +217,7 @@ def save(fig, path, *, formats=("png",), dpi=DPI, close_figure=True):
     return written
 
 
-def close(fig):
+def close(fig: Figure) -> None:
     """Close ``fig`` (free its memory)."""
     import matplotlib.pyplot as plt
 
