@@ -33,7 +33,7 @@ import math
 import os
 import tomllib
 from pathlib import Path
-from typing import Any, Self
+from typing import TYPE_CHECKING, Any, ClassVar, Self
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -285,6 +285,13 @@ def _check_value(name, value, kind):
 class _Frozen:
     """Behaviour shared by the parameter dataclasses: validation, replace, dict/TOML."""
 
+    if TYPE_CHECKING:
+        # the fields come from dataclasses.make_dataclass (PassengerGeometry,
+        # PassengerParameters below): to a type checker every field is an attribute
+        __dataclass_fields__: ClassVar[dict[str, Any]]
+
+        def __getattr__(self, name: str) -> Any: ...
+
     def __post_init__(self):
         for f in dataclasses.fields(self):
             if f.name == "geometry":
@@ -337,11 +344,17 @@ def _docstring(title, spec):
 
 
 _GEOM_SPEC = _geometry_fields()
-PassengerGeometry = dataclasses.make_dataclass(
-    "PassengerGeometry", [(n, t, f) for n, t, f in _GEOM_SPEC], bases=(_Frozen,),
-    frozen=True, namespace={"__module__": __name__})
-PassengerGeometry.__doc__ = _docstring(
-    "Geometry of the passenger model (paper Tables 8-12) in SI units (m, rad).", _GEOM_SPEC)
+if TYPE_CHECKING:
+    class PassengerGeometry(_Frozen):
+        # what a type checker sees of the dataclass made below
+        def __init__(self, **fields: float) -> None: ...
+else:
+    PassengerGeometry = dataclasses.make_dataclass(
+        "PassengerGeometry", [(n, t, f) for n, t, f in _GEOM_SPEC], bases=(_Frozen,),
+        frozen=True, namespace={"__module__": __name__})
+    PassengerGeometry.__doc__ = _docstring(
+        "Geometry of the passenger model (paper Tables 8-12) in SI units (m, rad).",
+        _GEOM_SPEC)
 
 _PARAM_SPEC = _parameter_fields() + [
     ("geometry", PassengerGeometry, dataclasses.field(
@@ -512,14 +525,22 @@ def _p_names():
 
 _P_NAMES = _p_names()
 
-PassengerParameters = dataclasses.make_dataclass(
-    "PassengerParameters", [(n, t, f) for n, t, f in _PARAM_SPEC], bases=(_ParamMethods,),
-    frozen=True, namespace={"__module__": __name__})
-PassengerParameters.__doc__ = _docstring(
-    "Mechanical parameters of the passenger model (paper Tables 1-7 and Eqs. 38-39), SI units.\n\n"
-    "Frozen; make variants with :meth:`replace`. Derived fields left at ``None`` are computed "
-    "from Eq. 38 (disc damping) and Eq. 39 (muscle stiffness, damping).",
-    _PARAM_SPEC[:-1])
+if TYPE_CHECKING:
+    class PassengerParameters(_ParamMethods):
+        # what a type checker sees of the dataclass made below
+        geometry: PassengerGeometry
+
+        def __init__(self, **fields: Any) -> None: ...
+else:
+    PassengerParameters = dataclasses.make_dataclass(
+        "PassengerParameters", [(n, t, f) for n, t, f in _PARAM_SPEC],
+        bases=(_ParamMethods,), frozen=True, namespace={"__module__": __name__})
+    PassengerParameters.__doc__ = _docstring(
+        "Mechanical parameters of the passenger model (paper Tables 1-7 and Eqs. 38-39), "
+        "SI units.\n\n"
+        "Frozen; make variants with :meth:`replace`. Derived fields left at ``None`` are "
+        "computed from Eq. 38 (disc damping) and Eq. 39 (muscle stiffness, damping).",
+        _PARAM_SPEC[:-1])
 
 
 def save_parameters(params: PassengerParameters, path: str | os.PathLike[str]) -> None:

@@ -94,13 +94,16 @@ def _type_checking_names(module_name):
     if module_name not in _TC_CACHE:
         mod = sys.modules[module_name]
         tree = ast.parse(inspect.getsource(mod))
-        ns = {"__name__": module_name, "__package__": mod.__package__}
+        runtime = vars(mod)
+        ns = dict(runtime)      # the blocks may use the module's names (stub classes do)
         for node in tree.body:
             if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
                 code = compile(ast.Module(body=node.body, type_ignores=[]),
                                mod.__file__, "exec")
-                exec(code, ns)  # noqa: S102 - the module's own import statements
-        _TC_CACHE[module_name] = {k: v for k, v in ns.items() if not k.startswith("__")}
+                exec(code, ns)  # noqa: S102 - the module's own TYPE_CHECKING block
+        _TC_CACHE[module_name] = {k: v for k, v in ns.items()
+                                  if not k.startswith("__")
+                                  and (k not in runtime or runtime[k] is not v)}
     return _TC_CACHE[module_name]
 
 
