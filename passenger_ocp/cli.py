@@ -170,6 +170,11 @@ def _animate(argv, prog="passenger-ocp animate"):
     return animate_main(argv, prog=prog)
 
 
+def _pareto(argv, prog="passenger-ocp pareto"):
+    from .ocp.pareto_cli import pareto_main
+    return pareto_main(argv, prog=prog)
+
+
 def _plan_speed(argv, prog="passenger-ocp plan-speed"):
     from .ocp.cli import plan_speed_main
     return plan_speed_main(argv, prog=prog)
@@ -183,6 +188,7 @@ SUBCOMMANDS = {
     "study": (_study, "run a parameter study from a TOML file"),
     "design-seat": (_design_seat, "optimise seat cushion/backrest parameters with IPOPT"),
     "design-suspension": (_design_suspension, "optimise suspension springs/dampers with IPOPT"),
+    "pareto": (_pareto, "Pareto front of two design metrics from a TOML file ([pareto])"),
     "plan-speed": (_plan_speed, "plan a comfort-optimal speed profile over a road with IPOPT"),
     "identify": (_identify, "fit passenger parameters to measured frequency responses"),
     "animate": (_animate, "animate saved responses or a design's initial vs optimized run"),

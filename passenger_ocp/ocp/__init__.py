@@ -22,7 +22,7 @@ manoeuvres), :mod:`.plants` (the dynamic systems), :mod:`.objectives` and :mod:`
 is minimized: the comfort index, quadratic forms, ISO 2631-1 a_w / VDV, SEAT, lumbar
 load), :mod:`.transcription`, :mod:`.shooting`, :mod:`.collocation`,
 :mod:`.frequency` (how it becomes an NLP; :mod:`.auto` chooses one), :mod:`.options`
-(IPOPT), :mod:`.solve`, :mod:`.progress`, :mod:`.result`; many starts in :mod:`.multistart`; ready-made problems in
+(IPOPT), :mod:`.solve`, :mod:`.progress`, :mod:`.result`; many starts in :mod:`.multistart`, Pareto fronts in :mod:`.pareto`; ready-made problems in
 :mod:`.seat`, :mod:`.suspension`, :mod:`.combined`; speed profiles in :mod:`.speed` and
 :mod:`.profile`; the command line in :mod:`.cli`. The framework, its
 design decisions and their measurements: ``docs/ocp.md`` and ``docs/ocp_speed.md``.
@@ -38,6 +38,8 @@ from .metrics import (LUMBAR_SIGNALS, METRIC_UNITS, METRICS, LumbarLoad, SEATVal
                       lumbar_peak_constraints, metric_objective, weighting_filter)
 from .multistart import (START_METHODS, LocalOptimum, MultiStartResult, StartRun,
                          multi_start, solve_many, start_points, with_initial)
+from .pareto import (METRICS, Metric, MetricTranscription, ParetoFront, ParetoPoint, metric,
+                     metric_value, pareto_front)
 from .objectives import (ComfortObjective, Objective, ObjectiveExpression, ObjectiveValue,
                          QuadraticObjective, TravelTime, WeightedSum)
 from .options import SUCCESS_STATUSES, IpoptOptions
@@ -148,6 +150,15 @@ __all__ = [
     "with_initial",
     "solve_many",
     "START_METHODS",
+    # Pareto fronts
+    "pareto_front",
+    "ParetoFront",
+    "ParetoPoint",
+    "Metric",
+    "METRICS",
+    "metric",
+    "metric_value",
+    "MetricTranscription",
     # speed profiles
     "SpeedProblem",
     "ProfileVerification",

@@ -29,7 +29,7 @@ __all__ = ["design_seat_main", "design_suspension_main", "build_seat_problem_fro
            "load_config", "plan_speed_main", "load_speed_config",
            "build_speed_problem_from_config", "MAX_CSV_BYTES"]
 
-_SECTIONS = {"design", "scenario", "objective", "solver", "output", "validity"}
+_SECTIONS = {"design", "scenario", "objective", "solver", "output", "validity", "pareto"}
 _DESIGN_KEYS = {"variables", "include", "travel_limit", "keep_contact", "form",
                 "suspension_travel", "tyre_load_margin"}
 _SCEN_KEYS = {"kind", "speed", "length", "height", "shape", "duration", "dt", "lead", "weight",
@@ -205,6 +205,9 @@ def load_config(path):
     _check_keys(cfg.get("objective", {}), _OBJ_KEYS, "objective")
     _check_keys(cfg.get("solver", {}), _SOLVER_KEYS, "solver")
     _check_output(cfg)
+    from .pareto_cli import PARETO_KEYS      # [pareto]: passenger-ocp pareto
+
+    _check_keys(cfg.get("pareto", {}), PARETO_KEYS, "pareto")
     return cfg
 
 
@@ -457,6 +460,11 @@ def _parser(prog, description, *, seat):
                     help="solve from N Sobol starting designs and keep the best verified "
                          "optimum (summary.json lists every distinct optimum and failure)")
     ap.add_argument("--seed", type=int, help="seed of the --starts designs (default: 0)")
+    # Pareto front (passenger_ocp.ocp.pareto)
+    ap.add_argument("--pareto", metavar="A,B",
+                    help="Pareto front instead of one design: minimize metric A with metric B "
+                         "bounded (e.g. index,seat_travel); writes front.csv/.nc/.png")
+    ap.add_argument("--points", type=int, help="points on the --pareto front (default: 8)")
     return ap
 
 
@@ -599,6 +607,10 @@ def _run(problem, cfg, args, *, signals, label, default_dir):
     print(f"{label}: {len(problem.variables)} design variables "
           f"({', '.join(problem.variable_names)}), {len(problem.scenarios)} scenario(s), "
           f"{len(problem.constraints)} constraint(s); {tr!r}", flush=True)
+    if getattr(args, "pareto", None):          # Pareto front (ocp.pareto_cli)
+        from .pareto_cli import run_pareto
+
+        return run_pareto(problem, cfg, args, tr, opts, out, plots)
     starts = getattr(args, "starts", None)
     try:
         if starts is not None:                      # multi-start (ocp.multistart)

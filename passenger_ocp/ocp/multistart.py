@@ -207,8 +207,11 @@ def solve_many(problems, transcription="auto", options=None, *, scheduler=None,
     Parameters
     ----------
     problems : sequence of DesignProblem
-    transcription, options
-        As in :func:`solve` (default ``'auto'`` and ``IpoptOptions()``), the same for all.
+    transcription : Transcription, 'auto' or list of them
+        As in :func:`solve` (default ``'auto'``): the same for all, or one per problem.
+    options : IpoptOptions or list of them, optional
+        As in :func:`solve` (default ``IpoptOptions()``): the same for all, or one per
+        problem.
     scheduler : None, 'local', str or distributed.Client, keyword-only
         ``None``: one after the other in this process. ``'local'``: a local Dask cluster
         of ``n_workers`` single-threaded worker processes (default: one per CPU, at most
@@ -239,17 +242,29 @@ def solve_many(problems, transcription="auto", options=None, *, scheduler=None,
     int_at_least("backoff_rounds", backoff_rounds, 0)
     solve_kwargs = {"backoff_rounds": backoff_rounds, "warm_backoff": warm_backoff}
     problems = [_check_problem(p) for p in problems]
-    options = IpoptOptions() if options is None else options
-    if not isinstance(options, IpoptOptions):
-        raise ParameterError(f"options must be IpoptOptions, got {type(options).__name__}")
+    opts = list(options) if isinstance(options, (list, tuple)) else [options] * len(problems)
+    if len(opts) != len(problems):
+        raise InputShapeError(f"{len(opts)} IpoptOptions for {len(problems)} problems; give "
+                              "one, or one per problem")
+    opts = [IpoptOptions() if o is None else o for o in opts]
+    for o in opts:
+        if not isinstance(o, IpoptOptions):
+            raise ParameterError(f"options must be IpoptOptions, got {type(o).__name__}")
     if n_workers is not None:
         int_at_least("n_workers", n_workers, 1)
+    if isinstance(transcription, (list, tuple)):
+        if len(transcription) != len(problems):
+            raise InputShapeError(f"{len(transcription)} transcriptions for {len(problems)} "
+                                  "problems; give one, or one per problem")
+        trs = list(transcription)
+    else:
+        trs = [transcription] * len(problems)
     if scheduler is None:
-        return [_solve_record(p, transcription, options, solve_kwargs) for p in problems]
+        return [_solve_record(p, t, o, solve_kwargs) for p, t, o in zip(problems, trs, opts)]
     client, own_client, cluster, _, _ = _connect(scheduler, n_workers, len(problems))
     try:
-        futures = [client.submit(_remote_solve, _dumps(p), transcription, options,
-                                 solve_kwargs, pure=False) for p in problems]
+        futures = [client.submit(_remote_solve, _dumps(p), t, o, solve_kwargs, pure=False)
+                   for p, t, o in zip(problems, trs, opts)]
         raw = client.gather(futures)
     finally:
         if own_client:
