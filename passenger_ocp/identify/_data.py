@@ -265,7 +265,8 @@ def load_curve_csv(path: str | os.PathLike[str], **meta: Any) -> Curve:
         text = path.read_text()
     except OSError as err:
         raise InputShapeError(f"cannot read curve file {str(path)!r}: {err}") from None
-    rows, header_seen = [], False
+    rows: list[list[float]] = []
+    header_seen = False
     for k, raw in enumerate(text.splitlines(), start=1):
         line = raw.split("#", 1)[0].strip()
         if not line:

@@ -33,7 +33,7 @@ import math
 import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, overload
 
 import numpy as np
 
@@ -386,7 +386,7 @@ class Animation:
             share = None
             for c, tr in enumerate(self.tracks):
                 panel = {"label": tr.label, "car": None}
-                art = {"p": {}, "c": {}}
+                art: dict[str, dict[str, Any]] = {"p": {}, "c": {}}
                 if coupled:
                     axc = fig.add_subplot(gs[rows.index("car"), c])
                     panel["car"] = axc
@@ -719,6 +719,26 @@ def design_responses(result: DesignResult, *,
     return out
 
 
+@overload
+def animate(result: (TimeResponse | str | Path | DesignResult
+                     | Sequence[TimeResponse | str | Path]),
+            path: None = ..., *, fps: float = ..., slowdown: float = ...,
+            t_range: tuple[float, float] | None = ..., exaggerate: float = ...,
+            labels: Sequence[str] | None = ..., scenario: str | None = ...,
+            model: PassengerModel | CoupledModel | None = ..., trace: str | None = ...,
+            ghost: bool = ..., dpi: float = ..., title: str | None = ...,
+            width: float | None = ...,
+            progress: Callable[[int, int], object] | None = ...) -> Animation: ...
+@overload
+def animate(result: (TimeResponse | str | Path | DesignResult
+                     | Sequence[TimeResponse | str | Path]),
+            path: str | os.PathLike[str], *, fps: float = ..., slowdown: float = ...,
+            t_range: tuple[float, float] | None = ..., exaggerate: float = ...,
+            labels: Sequence[str] | None = ..., scenario: str | None = ...,
+            model: PassengerModel | CoupledModel | None = ..., trace: str | None = ...,
+            ghost: bool = ..., dpi: float = ..., title: str | None = ...,
+            width: float | None = ...,
+            progress: Callable[[int, int], object] | None = ...) -> Path: ...
 def animate(result: (TimeResponse | str | Path | DesignResult
                      | Sequence[TimeResponse | str | Path]),
             path: str | os.PathLike[str] | None = None, *, fps: float = 25.0,

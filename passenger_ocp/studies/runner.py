@@ -460,7 +460,7 @@ def build_dataset(study: Study, results: Mapping[str, CaseResult], *,
     cases = study.cases()
     shape, dims = study.shape, study.dims
     n = len(cases)
-    metric_shape = {}
+    metric_shape: dict[str, tuple[int, ...]] = {}
     for res in results.values():
         if res.status in ("ok", "invalid"):
             for m in study.metrics:
@@ -766,7 +766,7 @@ def execute(study: Study, *, checkpoint_dir: str | os.PathLike[str] | None = "au
         checkpoint_dir = default_checkpoint_dir(study)
     store = CheckpointStore(checkpoint_dir, study=study) if checkpoint_dir is not None else None
     results = {}
-    shapes = {}
+    shapes: dict[str, tuple[tuple[int, ...], int]] = {}
 
     def check_shapes(case, result):
         for m, value in result.metrics.items():
