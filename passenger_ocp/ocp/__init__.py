@@ -22,7 +22,7 @@ manoeuvres), :mod:`.plants` (the dynamic systems), :mod:`.objectives` and :mod:`
 is minimized: the comfort index, quadratic forms, ISO 2631-1 a_w / VDV, SEAT, lumbar
 load), :mod:`.transcription`, :mod:`.shooting`, :mod:`.collocation`,
 :mod:`.frequency` (how it becomes an NLP; :mod:`.auto` chooses one), :mod:`.options`
-(IPOPT), :mod:`.solve`, :mod:`.progress`, :mod:`.result`; many starts in :mod:`.multistart`, Pareto fronts in :mod:`.pareto`; ready-made problems in
+(IPOPT), :mod:`.solve`, :mod:`.progress`, :mod:`.result`; many starts in :mod:`.multistart`, Pareto fronts in :mod:`.pareto`, population-robust designs in :mod:`.robust`; ready-made problems in
 :mod:`.seat`, :mod:`.suspension`, :mod:`.combined`; speed profiles in :mod:`.speed` and
 :mod:`.profile`; the command line in :mod:`.cli`. The framework, its
 design decisions and their measurements: ``docs/ocp.md`` and ``docs/ocp_speed.md``.
@@ -40,6 +40,7 @@ from .multistart import (START_METHODS, LocalOptimum, MultiStartResult, StartRun
                          multi_start, solve_many, start_points, with_initial)
 from .pareto import (METRICS, Metric, MetricTranscription, ParetoFront, ParetoPoint, metric,
                      metric_value, pareto_front)
+from .robust import AGGREGATES, RobustResult, passenger_problems, robust_design
 from .objectives import (ComfortObjective, Objective, ObjectiveExpression, ObjectiveValue,
                          QuadraticObjective, TravelTime, WeightedSum)
 from .options import SUCCESS_STATUSES, IpoptOptions
@@ -159,6 +160,11 @@ __all__ = [
     "metric",
     "metric_value",
     "MetricTranscription",
+    # population-robust design
+    "robust_design",
+    "RobustResult",
+    "passenger_problems",
+    "AGGREGATES",
     # speed profiles
     "SpeedProblem",
     "ProfileVerification",

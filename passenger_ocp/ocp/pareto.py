@@ -111,8 +111,10 @@ METRICS = {
 
 
 def metric(spec, problem=None):
-    """The :class:`Metric` of ``spec``: a Metric, a name of :data:`METRICS`, or, with
-    ``problem``, the name of one of its path constraints (a peak metric, unit ``''``).
+    """The :class:`Metric` of ``spec``: a Metric, a name of :data:`METRICS`, a metric
+    objective of :mod:`passenger_ocp.ocp.metrics` (``'aw'``, ``'vdv'``, ``'seat'``,
+    ``'lumbar'``, with their default channels and units) or, with ``problem``, the name
+    of one of its path constraints (a peak metric, unit ``''``).
 
     Raises
     ------
@@ -123,6 +125,11 @@ def metric(spec, problem=None):
         return spec
     if isinstance(spec, str) and spec in METRICS:
         return METRICS[spec]
+    from . import metrics as iso
+
+    if isinstance(spec, str) and spec in iso.METRICS:          # ISO 2631, VDV, SEAT, lumbar
+        return Metric(spec, iso.METRIC_UNITS[spec], objective=iso.metric_objective(spec),
+                      description=f"{spec} (passenger_ocp.ocp.metrics, default channels)")
     names = [c.name for c in problem.constraints] if problem is not None else []
     if isinstance(spec, str) and spec in names:
         return Metric(spec, "", constraint=spec, description=f"peak of constraint {spec}")
