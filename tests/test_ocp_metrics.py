@@ -334,3 +334,87 @@ def test_frequency_domain_aw_multiplies_the_transfer_function_by_the_weighting()
     fd = float(tp.evaluate(tp.w0).parts[0][0])
     td = pb.verify()[road.name].parts["aw"]
     assert fd == pytest.approx(td, rel=0.03)
+
+
+# ------------------------------------------------------------------------------------------
+# metrics as constraints
+# ------------------------------------------------------------------------------------------
+def _travel_vs_aw_problem():
+    """Minimize the seat's relative travel (wants a stiff seat) with a_w <= 2.3 m/s^2
+    (wants a soft one): the bound is active."""
+    from passenger_ocp.ocp import MetricConstraint, QuadraticObjective
+
+    return DesignProblem(plant=_seat_plant(), variables={"k": (5e3, 6e4, 4e4)},
+                         scenarios=[_short_scenario()],
+                         objective=QuadraticObjective({"rel": 1.0}),
+                         constraints=[MetricConstraint(WeightedAcceleration("seat_acc_z"),
+                                                       upper=2.3)])
+
+
+def _largest_feasible_stiffness(limit=2.3):
+    """Bisection on the verified a_w(k) (increasing on 20..30 kN/m)."""
+    plant, sc, aw = _seat_plant(), _short_scenario(), WeightedAcceleration("seat_acc_z")
+
+    def a(k):
+        p = plant.p_nominal.copy()
+        p[0] = k
+        return aw.evaluate(plant, plant.simulate(sc, p), p, np.zeros(2)).value
+
+    lo, hi = 2e4, 3e4
+    assert a(lo) < limit < a(hi)
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if a(mid) < limit else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def _check_metric_constraint(r, k_star):
+    assert r.success
+    rep = r.constraints["aw_limit"]
+    assert rep.satisfied and rep.signal == "aw" and rep.upper == 2.3
+    aw = r.term("aw")                                  # the constrained metric, reported
+    assert aw["verified"] <= 2.3 + rep.tolerance
+    assert aw["optimizer"] == pytest.approx(2.3, rel=1e-3)         # active
+    assert rep.verified_max == aw["verified"]
+    assert r.parameters["k"] == pytest.approx(k_star, rel=0.01)
+    assert r.objective["optimal_verified"] == pytest.approx(r.term("quadratic")["verified"])
+
+
+def test_metric_constraint_holds_a_w_at_its_bound_single_shooting():
+    r = solve(_travel_vs_aw_problem(), SingleShooting(), IpoptOptions(max_iter=100,
+                                                                      print_level=0))
+    _check_metric_constraint(r, _largest_feasible_stiffness())
+
+
+def test_collocation_lifts_nonlinear_averages_into_variables():
+    """An r.m.s. objective or constraint: the averages m = Q/T are NLP variables with
+    their equations (otherwise the exact Hessian of sqrt(Q/T) is dense in every state)."""
+    pb = _travel_vs_aw_problem()
+    tp = Collocation(intervals=50).build(pb)
+    assert tp.sizes["variables"] == 1 + 10 * 201 + 2       # k, the states, two averages
+    ss = SingleShooting().build(pb)
+    assert ss.sizes["variables"] == 1
+    v_c, v_s = tp.evaluate(tp.w0), ss.evaluate(ss.w0)
+    assert v_c.parts[0][1] == pytest.approx(v_s.parts[0][1], rel=0.02)
+    assert tp.lbg[-1] == -np.inf and tp.ubg[-1] == pytest.approx(1.0)    # a_w / 2.3 <= 1
+
+
+def test_metric_constraint_errors():
+    from passenger_ocp.ocp import MetricConstraint
+
+    with pytest.raises(ParameterError, match="not a weighted sum"):
+        MetricConstraint(WeightedAcceleration() + VibrationDoseValue(), upper=1.0)
+    with pytest.raises(ParameterError, match="needs a lower or an upper bound"):
+        MetricConstraint(VibrationDoseValue())
+    with pytest.raises(ParameterError, match="lower bound 2 is above"):
+        MetricConstraint(WeightedAcceleration(), lower=2.0, upper=1.0)
+    c = MetricConstraint(WeightedAcceleration(), upper=1.0, name="comfort_limit")
+    assert c.name == "comfort_limit" and c.scale == 1.0
+    with pytest.raises(ParameterError, match="used twice"):
+        DesignProblem(plant=_seat_plant(), variables={"c": (100.0, 4000.0)},
+                      scenarios=[_short_scenario()], constraints=[c, c],
+                      objective=WeightedAcceleration())
+    with pytest.raises(ParameterError, match="SEAT value needs a seat problem"):
+        DesignProblem(plant=_seat_plant(), variables={"c": (100.0, 4000.0)},
+                      scenarios=[_short_scenario()], objective=WeightedAcceleration(),
+                      constraints=[MetricConstraint(SEATValue(), upper=1.0)])

@@ -46,7 +46,7 @@ from .objectives import (ComfortObjective, Objective, ObjectiveExpression, Objec
 from .options import SUCCESS_STATUSES, IpoptOptions
 from .plants import (AugmentedPlant, EquilibriumBlock, OdePlant, PassengerPlant, Plant,
                      SignalFilter, VehiclePassengerPlant)
-from .problem import DesignProblem, DesignVariable, PathConstraint
+from .problem import DesignProblem, DesignVariable, MetricConstraint, PathConstraint
 from .progress import IterationEvent, Progress, ProgressPrinter, RoundEvent, RoundFinished
 from .result import (ConstraintReport, ConstraintReports, DesignResult, DesignVerification,
                      ScenarioVerification)
@@ -77,6 +77,7 @@ __all__ = [
     "Scenario",
     "RoadSpectrum",
     "PathConstraint",
+    "MetricConstraint",
     "DesignProblem",
     # objectives
     "Objective",

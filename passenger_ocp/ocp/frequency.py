@@ -28,7 +28,7 @@ from ..errors import InputShapeError, ParameterError
 from .problem import DesignProblem
 from .scenarios import RoadSpectrum
 from .transcription import (Transcription, TranscribedProblem, design_block,
-                            evaluation_function)
+                            evaluation_function, metric_rows)
 
 __all__ = ["random_road_scenario", "FrequencyDomain", "expected_values"]
 
@@ -252,13 +252,14 @@ def _build(problem, tr):
     thf = plant.theta_function()
     # the objective as weighted mean squares of signals, per component
     mparts = [tuple(mp) + (None,) * (5 - len(mp))
-              for mp in pb.objective.mean_square_parts(plant)]
+              for mp in pb.nlp_objective.mean_square_parts(plant)]
     sig_names = [n for _, _, names, _, _ in mparts for n in names]
     con_names = [plant.resolve_signal(c.signal) for c in pb.constraints]
     all_names = list(dict.fromkeys(sig_names + con_names))
     lin = _linearization(plant, all_names)
     g_list, lbg, ubg = [db.g_eq], [0.0] * db.g_eq.numel(), [0.0] * db.g_eq.numel()
     J_terms, parts, details, cmaxs, cmins = [], [], [], [], []
+    backoff_rows = {}
     for sc in pb.scenarios:
         spec = _spectrum_of(sc)
         x0 = plant.initial_state(x_eq, sc)
@@ -281,6 +282,7 @@ def _build(problem, tr):
             if len(mparts) > 1 else comp[0]
         J_terms.append(J)
         parts.append(ca.vertcat(*comp))
+        metric_rows(pb, sc, parts[-1], g_list, lbg, ubg, backoff_rows)
         sig = ca.sqrt(ms + 1e-30)
         cmax, cmin = [], []
         for c, n in zip(pb.constraints, con_names):
@@ -326,7 +328,8 @@ def _build(problem, tr):
         equilibrium_description=db.eq.description, eq_block=db.eq, n_design=db.n_design,
         constraint_names=tuple(c.name for c in pb.constraints),
         objective_names=tuple(sig_names), details_fn=det_fn,
-        details_layout=[(d[0], d[4]) for d in details], signal_names=tuple(all_names))
+        details_layout=[(d[0], d[4]) for d in details], signal_names=tuple(all_names),
+        backoff_rows=backoff_rows)
 
 
 @dataclasses.dataclass(eq=False)

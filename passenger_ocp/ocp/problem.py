@@ -20,12 +20,12 @@ import numpy as np
 
 from ..errors import InputShapeError, ParameterError, SignalError
 from ._checks import real
-from .objectives import ComfortObjective, Objective
+from .objectives import ComfortObjective, Objective, WeightedSum
 from .plants import AugmentedPlant, Plant
 from .result import ConstraintReport, ConstraintReports, DesignVerification, ScenarioVerification
 from .scenarios import Scenario
 
-__all__ = ["DesignVariable", "PathConstraint", "DesignProblem"]
+__all__ = ["DesignVariable", "PathConstraint", "MetricConstraint", "DesignProblem"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -186,6 +186,71 @@ class PathConstraint:
             object.__setattr__(self, "name", self.signal + ("_dev" if self.relative else ""))
 
 
+@dataclasses.dataclass(frozen=True)
+class MetricConstraint:
+    """Bounds on an objective's value in every scenario: an integral constraint such as
+    ``a_w <= 0.4 m/s^2`` (:class:`~passenger_ocp.ocp.metrics.WeightedAcceleration`) or
+    ``VDV <= 1.5 m/s^1.75``.
+
+    Parameters
+    ----------
+    metric : Objective
+        Any objective except a weighted sum (e.g. ``WeightedAcceleration()``); its value
+        per scenario is bounded.
+    lower, upper : float, optional
+        Bounds in the metric's unit (at least one).
+    name : str, optional, keyword-only
+        Label (default ``'<metric name>_limit'``).
+
+    Notes
+    -----
+    The problem evaluates a constrained metric as a zero-weight term of its objective
+    (:attr:`DesignProblem.nlp_objective`): the transcriptions constrain that term's value
+    (one NLP row per scenario), verification evaluates it on the re-simulated run with
+    the metric's own sampled implementation, and ``result.terms`` / ``result.constraints``
+    report both.
+
+    Raises
+    ------
+    ParameterError
+        Not an objective, a weighted sum, no bound, ``lower > upper``.
+
+    Example
+    -------
+    >>> from passenger_ocp.ocp import WeightedAcceleration
+    >>> MetricConstraint(WeightedAcceleration(), upper=0.4).name
+    'aw_limit'
+    """
+
+    metric: Objective
+    lower: float | None = None
+    upper: float | None = None
+    _: dataclasses.KW_ONLY
+    name: str | None = None
+
+    def __post_init__(self):
+        if not isinstance(self.metric, Objective) or isinstance(self.metric, WeightedSum):
+            raise ParameterError(f"a MetricConstraint bounds one objective (not a weighted "
+                                 f"sum), got {self.metric!r}")
+        lo = real(f"lower bound on {self.metric.name!r}", self.lower, allow_none=True)
+        hi = real(f"upper bound on {self.metric.name!r}", self.upper, allow_none=True)
+        if lo is None and hi is None:
+            raise ParameterError(f"constraint on {self.metric.name!r} needs a lower or an "
+                                 "upper bound")
+        if lo is not None and hi is not None and lo > hi:
+            raise ParameterError(f"constraint on {self.metric.name!r}: lower bound {lo:g} is "
+                                 f"above the upper bound {hi:g}")
+        object.__setattr__(self, "lower", lo)
+        object.__setattr__(self, "upper", hi)
+        if self.name is None:
+            object.__setattr__(self, "name", f"{self.metric.name}_limit")
+
+    @property
+    def scale(self):
+        """Scale of the NLP row (the largest bound's magnitude, or 1)."""
+        return max(abs(b) for b in (self.lower, self.upper) if b is not None) or 1.0
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class DesignProblem:
     """A parameter-design optimal-control problem.
@@ -203,8 +268,10 @@ class DesignProblem:
     objective : Objective
         What is minimized in every scenario (:mod:`passenger_ocp.ocp.objectives`);
         default :class:`ComfortObjective` (plants with a passenger only).
-    constraints : sequence of PathConstraint
-        Path constraints, applied in every scenario.
+    constraints : sequence of PathConstraint or MetricConstraint
+        Path constraints and metric (integral) constraints, applied in every scenario;
+        the problem keeps them apart in :attr:`constraints` (path) and
+        :attr:`metric_constraints`.
 
     Raises
     ------
@@ -222,6 +289,7 @@ class DesignProblem:
     scenarios: tuple
     objective: object = None
     constraints: tuple = ()
+    metric_constraints: tuple = dataclasses.field(default=(), init=False)
 
     def __post_init__(self):
         if not isinstance(self.plant, Plant):
@@ -288,10 +356,19 @@ class DesignProblem:
         if isinstance(cons, PathConstraint):
             cons = (cons,)
         cons = tuple(cons or ())
+        metric_cons = tuple(c for c in cons if isinstance(c, MetricConstraint))
+        cons = tuple(c for c in cons if not isinstance(c, MetricConstraint))
         cnames = set()
+        for c in metric_cons:
+            c.metric.check(plant)
+            if c.name in cnames:
+                raise ParameterError(f"constraint name {c.name!r} is used twice")
+            cnames.add(c.name)
+        object.__setattr__(self, "metric_constraints", metric_cons)
         for c in cons:
             if not isinstance(c, PathConstraint):
-                raise ParameterError(f"constraints must be PathConstraint objects, got {c!r}")
+                raise ParameterError(f"constraints must be PathConstraint or MetricConstraint "
+                                     f"objects, got {c!r}")
             plant.resolve_signal(c.signal)
             if c.name in cnames:
                 raise ParameterError(f"constraint name {c.name!r} is used twice")
@@ -305,8 +382,27 @@ class DesignProblem:
         objective declares (:meth:`Objective.signal_filters`, e.g. the ISO weightings of
         :class:`~passenger_ocp.ocp.metrics.WeightedAcceleration`) appended to its state.
         Verification always simulates :attr:`plant`."""
-        filters = self.objective.signal_filters(self.plant)
+        filters = self.nlp_objective.signal_filters(self.plant)
         return AugmentedPlant(self.plant, filters) if filters else self.plant
+
+    @functools.cached_property
+    def nlp_objective(self):
+        """What the transcriptions and the verification evaluate: :attr:`objective`, plus
+        every metric constraint's metric as a zero-weight term (same value; the
+        constrained metrics become named parts of the result)."""
+        if not self.metric_constraints:
+            return self.objective
+        base = tuple(self.objective.terms) if isinstance(self.objective, WeightedSum) \
+            else ((1.0, self.objective),)
+        return WeightedSum(base + tuple((0.0, c.metric) for c in self.metric_constraints))
+
+    @functools.cached_property
+    def metric_constraint_parts(self):
+        """``[(MetricConstraint, index of its part among the objective's parts)]``."""
+        if not self.metric_constraints:
+            return []
+        n = len(self.nlp_objective.terms) - len(self.metric_constraints)
+        return [(c, n + i) for i, c in enumerate(self.metric_constraints)]
 
     @property
     def variable_names(self):
@@ -361,7 +457,7 @@ class DesignProblem:
         for sc in self.scenarios:
             tic = time.perf_counter()
             res = plant.simulate(sc, p, exact=exact)
-            ov = self.objective.evaluate(plant, res, p, x_eq, sc.window)
+            ov = self.nlp_objective.evaluate(plant, res, p, x_eq, sc.window)
             runs[sc.name] = ScenarioVerification(
                 sc.name, ov.value, ov.breakdown, res, x_eq,
                 list(res.warnings), time.perf_counter() - tic,
@@ -412,6 +508,21 @@ class DesignProblem:
                 tol = max(1e-6 * max(abs(b) for b in (c.lower, c.upper) if b is not None), 1e-12)
                 reports.append(ConstraintReport(
                     c.name, sc.name, sig, c.lower, c.upper, cmin, cmax, lo1, hi1, lo0, hi0,
+                    float(margin), bool(margin >= -tol), tol))
+        labels = self.nlp_objective.labels() if isinstance(self.nlp_objective, WeightedSum) \
+            else [self.nlp_objective.name]
+        for k, sc in enumerate(self.scenarios):
+            for c, j in self.metric_constraint_parts:
+                label = labels[j]
+                v1 = float(optimal[sc.name].parts[label])
+                v0 = float(initial[sc.name].parts[label])
+                vo = float(optimizer.parts[k, j])
+                margins = ([c.upper - v1] if c.upper is not None else []) + \
+                    ([v1 - c.lower] if c.lower is not None else [])
+                margin = min(margins)
+                tol = 1e-6 * c.scale
+                reports.append(ConstraintReport(
+                    c.name, sc.name, label, c.lower, c.upper, vo, vo, v1, v1, v0, v0,
                     float(margin), bool(margin >= -tol), tol))
         return ConstraintReports(reports)
 

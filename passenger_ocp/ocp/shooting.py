@@ -328,6 +328,7 @@ class SingleShooting(TimeDomainTranscription):
         int_at_least("acceptable_iter", self.acceptable_iter, 1)
 
     transcribed_class = ShootingProblem
+    lift_averages = False
 
     def compiles(self, plant):
         """Whether the NLP's functions are compiled for ``plant`` (see ``compiled``).

@@ -34,7 +34,7 @@ from .collocation import CollocationGrid, lagrange_basis, refinement_points, sta
 from .problem import DesignProblem
 
 __all__ = ["Transcription", "TranscribedProblem", "BoundRows", "OptimizerValues",
-           "MultipleShooting", "Collocation", "design_block", "input_expression"]
+           "MultipleShooting", "Collocation", "design_block", "input_expression", "metric_rows"]
 
 
 class Transcription(abc.ABC):
@@ -408,6 +408,20 @@ def path_bounds(constraints, sigvals, c_eq, npts):
     return g, lb, ub, layout
 
 
+def metric_rows(pb, sc, parts, g_list, lbg, ubg, backoff_rows):
+    """Append the rows of ``pb``'s metric constraints in scenario ``sc`` (one per
+    constraint: its metric's value among the objective's ``parts``, scaled by the
+    bound) to ``g_list``/``lbg``/``ubg`` and their :class:`BoundRows` to
+    ``backoff_rows``."""
+    for c, j in pb.metric_constraint_parts:
+        scl = c.scale
+        backoff_rows[(sc.name, c.name)] = BoundRows("g", np.array([len(lbg)]), c.lower,
+                                                    c.upper, scale=scl)
+        g_list.append(parts[j] / scl)
+        lbg.append(-np.inf if c.lower is None else c.lower / scl)
+        ubg.append(np.inf if c.upper is None else c.upper / scl)
+
+
 def input_expression(sc, t):
     """The scenario's input at (symbolic) time ``t``, interpolated as in ``input_at``."""
     kind = "bspline" if sc.hold == "spline" else "linear"
@@ -523,6 +537,12 @@ class TimeDomainTranscription(Transcription):
     hessian = "exact"
     #: The :class:`TranscribedProblem` (sub)class :meth:`build` returns.
     transcribed_class = TranscribedProblem
+    #: Objectives whose value is a nonlinear function of the averages (an r.m.s., a
+    #: VDV, a ratio: not least squares) get the averages ``m`` as NLP variables with
+    #: ``m = Q / T`` as equations; otherwise the exact Hessian of ``value(Q / T)`` couples
+    #: every state variable with every other (dense). Transcriptions whose NLP variables
+    #: are few (single shooting) do not need it.
+    lift_averages = True
 
     @abc.abstractmethod
     def scenario_nlp(self, ctx):
@@ -541,10 +561,10 @@ class TimeDomainTranscription(Transcription):
         pb, plant = problem, problem.nlp_plant
         db = self.make_design_block(pb)
         thf = plant.theta_function()
-        expr = pb.objective.expression(plant)
+        expr = pb.nlp_objective.expression(plant)
         if self.hessian == "gauss-newton" and not expr.least_squares:
             raise ParameterError(f"hessian='gauss-newton' needs a least-squares objective; "
-                                 f"{type(pb.objective).__name__} is not one")
+                                 f"{type(pb.nlp_objective).__name__} is not one")
         cons = pb.constraints
         sigf = plant.signal_function([plant.resolve_signal(c.signal) for c in cons]) \
             if cons else None
@@ -591,8 +611,21 @@ class TimeDomainTranscription(Transcription):
             ubg += snlp.ubg
             T = sc.duration
             m = snlp.Q / T
+            if self.lift_averages and expr.nq and not expr.least_squares:
+                m0 = blk.Q0 / T
+                msc = np.maximum(np.abs(m0), 1e-12 * max(float(np.max(np.abs(m0))), 1e-300))
+                ms = ca.MX.sym(f"m_{sc.name}", expr.nq)
+                wvars.append(ms)
+                w0 += list(m0 / msc)
+                lbw += [-np.inf] * expr.nq
+                ubw += [np.inf] * expr.nq
+                g_list.append((ms * ca.DM(msc) - m) / ca.DM(msc))
+                lbg += [0.0] * expr.nq
+                ubg += [0.0] * expr.nq
+                m = ms * ca.DM(msc)
             J_terms.append(expr.value(m, T))
             parts.append(ca.vertcat(*[f(m, T) for _, f in expr.parts]))
+            metric_rows(pb, sc, parts[-1], g_list, lbg, ubg, backoff_rows)
             blk.J0 = float(expr.value(blk.Q0 / T, T))
             cmaxs.append(snlp.cmax)
             cmins.append(snlp.cmin)
