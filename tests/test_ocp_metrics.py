@@ -418,3 +418,62 @@ def test_metric_constraint_errors():
         DesignProblem(plant=_seat_plant(), variables={"c": (100.0, 4000.0)},
                       scenarios=[_short_scenario()], objective=WeightedAcceleration(),
                       constraints=[MetricConstraint(SEATValue(), upper=1.0)])
+
+
+# ------------------------------------------------------------------------------------------
+# command line and TOML
+# ------------------------------------------------------------------------------------------
+def test_objective_table_builds_weighted_sums_of_metrics(tmp_path):
+    from passenger_ocp.ocp import WeightedSum
+    from passenger_ocp.ocp.cli import build_seat_problem_from_config, load_config
+
+    toml = tmp_path / "seat.toml"
+    toml.write_text('[design]\nvariables = ["k_seat"]\n[objective]\njoints = ["L5S1"]\n'
+                    'index = 1.0\naw = 0.5\nlumbar = 0.01\n')
+    pb = build_seat_problem_from_config(load_config(toml))
+    assert isinstance(pb.objective, WeightedSum)
+    assert pb.objective.labels() == ["index", "aw", "lumbar"]
+    assert [w for w, _ in pb.objective.terms] == [1.0, 0.5, 0.01]
+    assert pb.objective.terms[0][1].joints == ("L5S1",)
+    one = build_seat_problem_from_config({"objective": {"vdv": 1.0}})
+    assert isinstance(one.objective, VibrationDoseValue)
+    with pytest.raises(ParameterError, match="valid keys|aw"):
+        bad = tmp_path / "bad.toml"
+        bad.write_text('[objective]\nawv = 1.0\n')
+        load_config(bad)
+    with pytest.raises(ParameterError, match="aw"):
+        build_seat_problem_from_config({"objective": {"aw": -1.0}})
+
+
+def test_objective_flag_replaces_the_metric_weights_and_rejects_a_seat_value_elsewhere(
+        tmp_path, capsys):
+    from passenger_ocp.ocp.cli import design_suspension_main
+
+    code = design_suspension_main(["--objective", "seat", "--variables", "k_f",
+                                   "--output", str(tmp_path / "o"), "--quiet"])
+    assert code == 3
+    assert "SEAT value needs a seat problem" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_design_seat_cli_minimizes_aw_and_reports_every_metric(tmp_path):
+    import json
+
+    from passenger_ocp.ocp.cli import design_seat_main
+
+    out = tmp_path / "aw"
+    code = design_seat_main(["--variables", "k_seat,b_seat", "--objective", "aw",
+                             "--duration", "1.2", "--no-plots", "--output", str(out),
+                             "--quiet"])
+    assert code == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["success"] is True and set(s["terms"]) == {"aw"}
+    scen = s["scenarios"][0]["name"]
+    for which in ("initial", "optimal"):
+        m = s["metrics"][which][scen]
+        assert {k: v["unit"] for k, v in m.items()} == {
+            "index": "J", "aw": "m/s^2", "vdv": "m/s^1.75", "seat": "1", "lumbar": "N"}
+    assert s["metrics"]["optimal"][scen]["aw"]["value"] == pytest.approx(
+        s["objective"]["optimal_verified"], rel=1e-12)
+    assert s["metrics"]["optimal"][scen]["aw"]["value"] < \
+        s["metrics"]["initial"][scen]["aw"]["value"]

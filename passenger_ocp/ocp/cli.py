@@ -36,6 +36,9 @@ _SCEN_KEYS = {"kind", "speed", "length", "height", "shape", "duration", "dt", "l
               "name", "file", "rms", "band", "seed", "channels", "road_class", "fade",
               "road_seed"}
 _OBJ_KEYS = {"joints", "directions", "weights"}
+#: [objective] keys of the design commands: a weight per metric (``ocp.metrics.METRICS``).
+_METRIC_KEYS_ORDER = ("index", "aw", "vdv", "seat", "lumbar")
+_METRIC_KEYS = set(_METRIC_KEYS_ORDER)
 _SOLVER_KEYS = {"transcription", "intervals", "degree", "substeps", "max_iter", "tol",
                 "print_level", "hessian_approximation", "linear_solver", "max_wall_time"}
 _OUTPUT_KEYS = {"directory", "plots", "formats", "animate"}
@@ -202,7 +205,7 @@ def load_config(path):
     for i, s in enumerate(scen):
         _check_keys(s, _SCEN_KEYS, f"scenario {i}")
     cfg["scenario"] = scen
-    _check_keys(cfg.get("objective", {}), _OBJ_KEYS, "objective")
+    _check_keys(cfg.get("objective", {}), _OBJ_KEYS | _METRIC_KEYS, "objective")
     _check_keys(cfg.get("solver", {}), _SOLVER_KEYS, "solver")
     _check_output(cfg)
     from .pareto_cli import PARETO_KEYS      # [pareto]: passenger-ocp pareto
@@ -357,6 +360,10 @@ def _variables(design):
 
 
 def _objective(obj):
+    """The objective of an [objective] table: the index (``joints``, ``directions``,
+    ``weights``), or a weighted sum of metrics (``index = 1.0``, ``aw = 0.5``, ...)."""
+    from .metrics import metric_objective
+    from .objectives import WeightedSum
     from .problem import ComfortObjective
 
     if not obj:
@@ -365,9 +372,15 @@ def _objective(obj):
     if weights is not None and not isinstance(weights, dict):
         raise ParameterError(f"[objective] weights must be a table name -> weight, got "
                              f"{weights!r}")
-    return ComfortObjective(joints=_strs(obj, "joints", "objective"),
-                            directions=_strs(obj, "directions", "objective"),
-                            weights=weights)
+    index = ComfortObjective(joints=_strs(obj, "joints", "objective"),
+                             directions=_strs(obj, "directions", "objective"),
+                             weights=weights)
+    metrics = [k for k in _METRIC_KEYS_ORDER if k in obj]
+    if not metrics:
+        return index
+    terms = [(_num(obj, k, "objective", kind="nonneg"),
+              index if k == "index" else metric_objective(k)) for k in metrics]
+    return WeightedSum(terms) if len(terms) > 1 or terms[0][0] != 1.0 else terms[0][1]
 
 
 def _passenger_model(spec):
@@ -417,6 +430,11 @@ def _parser(prog, description, *, seat):
                         help="largest |suspension travel|, m (default: 0.07)")
         ap.add_argument("--with-seat", action="store_true",
                         help="optimize the seat cushion together with the suspension")
+    ap.add_argument("--objective", choices=_METRIC_KEYS_ORDER,
+                    help="what is minimized: the index (J), aw (ISO 2631-1 weighted r.m.s. "
+                         "seat acceleration, m/s^2), vdv (m/s^1.75), seat (SEAT value), "
+                         "lumbar (r.m.s. lumbar force deviation, N); weighted sums: "
+                         "[objective] in the config (default: index)")
     ap.add_argument("--form", choices=("nonlinear", "linear"),
                     help="passenger form in the NLP (default: nonlinear)")
     ap.add_argument("--passenger", metavar="P",
@@ -483,6 +501,9 @@ def _merge_flags(cfg, args, *, seat):
             design["suspension_travel"] = args.suspension_travel
     if args.form:
         design["form"] = args.form
+    if getattr(args, "objective", None):
+        obj = {k: v for k, v in cfg.get("objective", {}).items() if k not in _METRIC_KEYS}
+        cfg["objective"] = {**obj, args.objective: 1.0}
     flags = {"speed": args.speed, "length": args.bump_length, "height": args.bump_height,
              "shape": args.shape, "duration": args.duration}
     flags = {k: v for k, v in flags.items() if v is not None}
@@ -636,6 +657,10 @@ def _run(problem, cfg, args, *, signals, label, default_dir):
     summary["scenarios"] = [{"name": s.name, "description": s.description,
                              "duration": s.duration, "weight": s.weight}
                             for s in problem.scenarios]
+    from .metrics import design_metrics
+
+    summary["metrics"] = {which: design_metrics(problem, res.verification[which])
+                          for which in ("initial", "optimal")}
     return _finish(res, out, plots, lambda: _plots(res, out, signals, args.formats), summary,
                    args, cfg)
 
