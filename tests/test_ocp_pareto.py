@@ -185,3 +185,21 @@ def test_cli_pareto_writes_the_front(tmp_path, capsys):
     for f in ("front.csv", "front.png"):
         assert (out / f).stat().st_size > 100
     assert "Pareto front" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_seat_index_vs_iso_weighted_acceleration_front():
+    # an objective metric as the bounded one (a bound row in the NLP): the ISO 2631-1
+    # weighted r.m.s. seat acceleration of passenger_ocp.ocp.metrics
+    f = pareto_front(seat_problem(variables=["k_seat", "b_seat"]), "index", "aw", points=4,
+                     epsilon_slack=1e-2)
+    print(f.summary())
+    assert all(p.success for p in f.points), f.summary()
+    assert f.is_monotone() and f.metrics[1].unit == "m/s^2"
+    aw_opt = metric_value(f.optima["aw"], "aw")
+    assert f.values("index")[0] == pytest.approx(
+        f.optima["index"].objective["optimal_verified"], rel=1e-9)
+    assert aw_opt <= f.values("aw")[-1] <= aw_opt * (1 + 1e-2) + 1e-4 * aw_opt
+    # the bound row is verified: every point's a_w within its level
+    for p in f.points[1:]:
+        assert p.values["aw"] <= p.level * (1 + 1e-4)

@@ -18,7 +18,8 @@ levels between its values at the two single-objective optima:
 
 Serially the NLP of the sweep is built once and each point starts warm from the
 previous point's solution and multipliers (IPOPT's warm start,
-:data:`~passenger_ocp.ocp.solve.WARM_START_OPTIONS`); on a Dask cluster (``scheduler=``)
+:data:`~passenger_ocp.ocp.solve.WARM_START_OPTIONS`; a point whose warm solve fails is
+solved once more, cold from the second metric's optimum, which meets every level); on a Dask cluster (``scheduler=``)
 the points are solved side by side, cold, from the problem's initial design. Every point is verified (exact re-simulation); a point whose solve failed
 or whose verified metric exceeds its level is in the front with ``success=False`` and the
 reason.
@@ -211,7 +212,7 @@ class MetricTranscription(Transcription):
         auxiliary variable ``t`` with ``value_i <= t`` at every row of the constraint in
         every scenario; the NLP's objective is ``t``.
     bound : (str, float), optional
-        ``(component label, upper bound)``: one more NLP row, the weighted-over-scenarios
+        ``(component label, upper bound)`` (``inf``: the row is inactive): one more NLP row, the weighted-over-scenarios
         component of the problem's objective ``<= upper bound``.
 
     Notes
@@ -232,7 +233,11 @@ class MetricTranscription(Transcription):
             raise ParameterError("MetricTranscription needs epigraph= and/or bound=")
         if self.bound is not None:
             label, ub = self.bound
-            object.__setattr__(self, "bound", (str(label), number("bound", ub)))
+            if isinstance(ub, bool) or not isinstance(ub, (int, float, np.floating)) \
+                    or math.isnan(ub):
+                raise ParameterError(f"bound must be (label, upper bound), a number or inf, "
+                                     f"got {self.bound!r}")
+            object.__setattr__(self, "bound", (str(label), float(ub)))
 
     def build(self, problem):
         tp = self.inner.build(problem)
@@ -516,11 +521,12 @@ def _objective_for(problem, a, b):
     """``problem``'s objective extended so that every objective metric is a component."""
     obj = problem.objective
     have = [o for _, o in (obj.terms if isinstance(obj, WeightedSum) else ((1.0, obj),))]
+    terms = list(obj.terms) if isinstance(obj, WeightedSum) else [(1.0, obj)]
     for m in (a, b):
         if m.kind == "objective" and m.objective not in have:
-            obj = obj + 0.0 * m.objective
+            terms.append((0.0, m.objective))          # computed and verified, not weighted
             have.append(m.objective)
-    return obj
+    return WeightedSum(tuple(terms)) if len(terms) > 1 else obj
 
 
 def _with_level(problem, m, level):
@@ -670,6 +676,14 @@ def pareto_front(problem, first, second, *, points=8, transcription="auto", opti
     if sweep is not None:
         for k, lv in enumerate(levels, start=1):
             kind, out = sweep.solve(float(lv))
+            if kind != "ok" or not out.success:
+                # the warm start got lost (near B*, the feasible set is small): once more,
+                # cold from B*'s design, which meets every level
+                p, t = minimizing(a, b, lv)
+                retry = _solve_pairs([(with_initial(p, optima[b.name].parameters), t)],
+                                     options=first_opts, **kw)[0]
+                if retry[0] == "ok" and retry[1].success:
+                    kind, out = retry
             pts.append(_point(k, float(lv), a, b, kind, out, level_rtol))
         mode = "warm"
     elif scheduler is None:
