@@ -313,12 +313,19 @@ def test_seat_value_needs_a_seat_problem():
 
 
 def test_sampled_metrics_need_a_uniform_run():
+    from passenger_ocp.ocp import QuadraticObjective
+
     plant = _seat_plant()
     t = np.r_[np.linspace(0.0, 1.0, 401), np.linspace(1.01, 2.0, 100)]
     sc = Scenario("uneven", t, _bump(t), hold="spline")
     res = plant.simulate(sc, plant.p_nominal)
     with pytest.raises(SignalError, match="uniformly sampled"):
         WeightedAcceleration("seat_acc_z").evaluate(plant, res, plant.p_nominal, np.zeros(2))
+    pb = DesignProblem(plant=plant, variables={"c": (100.0, 4000.0)}, scenarios=[sc],
+                       objective=QuadraticObjective({"rel": 1.0}))
+    m = design_metrics(pb, pb.verify())["uneven"]
+    assert set(m) == {"aw", "vdv"}                       # no passenger, no seat base input
+    assert m["aw"]["value"] is None and "uniformly sampled" in m["aw"]["error"]
 
 
 @pytest.mark.slow

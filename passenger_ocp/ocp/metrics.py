@@ -690,7 +690,9 @@ def design_metrics(problem, verification):
     -------
     dict
         ``{scenario: {metric: {'value': float, 'unit': str}}}``; metrics the plant cannot
-        provide (e.g. the SEAT value of a vehicle plant) are left out.
+        provide (e.g. the SEAT value of a vehicle plant) are left out; a metric the run
+        cannot give (the ISO metrics of a non-uniformly sampled run) has ``value`` None
+        and the reason in ``error``.
     """
     plant = problem.plant
     out = {}
@@ -704,7 +706,11 @@ def design_metrics(problem, verification):
                 obj.check(plant)
             except (ParameterError, SignalError):
                 continue
-            v = obj.evaluate(plant, run.result, p, run.x_eq, sc.window)
+            try:
+                v = obj.evaluate(plant, run.result, p, run.x_eq, sc.window)
+            except SignalError as err:              # e.g. a non-uniformly sampled run
+                vals[m] = {"value": None, "unit": METRIC_UNITS[m], "error": str(err)}
+                continue
             vals[m] = {"value": float(v.value), "unit": METRIC_UNITS[m]}
         out[sc.name] = vals
     return out
