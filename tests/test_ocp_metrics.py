@@ -346,12 +346,12 @@ def test_frequency_domain_aw_multiplies_the_transfer_function_by_the_weighting()
 # ------------------------------------------------------------------------------------------
 # metrics as constraints
 # ------------------------------------------------------------------------------------------
-def _travel_vs_aw_problem():
+def _travel_vs_aw_problem(k0=4e4):
     """Minimize the seat's relative travel (wants a stiff seat) with a_w <= 2.3 m/s^2
     (wants a soft one): the bound is active."""
     from passenger_ocp.ocp import MetricConstraint, QuadraticObjective
 
-    return DesignProblem(plant=_seat_plant(), variables={"k": (5e3, 6e4, 4e4)},
+    return DesignProblem(plant=_seat_plant(), variables={"k": (5e3, 6e4, k0)},
                          scenarios=[_short_scenario()],
                          objective=QuadraticObjective({"rel": 1.0}),
                          constraints=[MetricConstraint(WeightedAcceleration("seat_acc_z"),
@@ -390,6 +390,16 @@ def _check_metric_constraint(r, k_star):
 def test_metric_constraint_holds_a_w_at_its_bound_single_shooting():
     r = solve(_travel_vs_aw_problem(), SingleShooting(), IpoptOptions(max_iter=100,
                                                                       print_level=0))
+    _check_metric_constraint(r, _largest_feasible_stiffness())
+
+
+@pytest.mark.slow
+def test_metric_constraint_holds_a_w_at_its_bound_collocation():
+    """From a feasible start (a_w(k) has a local minimum of about 2.38 m/s^2 near
+    50 kN/m, above the bound: from k = 40 kN/m collocation's IPOPT ends there, locally
+    infeasible)."""
+    r = solve(_travel_vs_aw_problem(k0=1.5e4), Collocation(intervals=100),
+              IpoptOptions(max_iter=100, print_level=0))
     _check_metric_constraint(r, _largest_feasible_stiffness())
 
 
