@@ -145,6 +145,9 @@ def verified_metrics(result: DesignResult) -> list[dict[str, Any]]:
         for term, val in v1.breakdown.items():
             add(f"scenario {s}: index term {term}", unit,
                 None if v0 is None else v0.breakdown.get(term), val)
+    for s, ms in _comfort_metrics(result).items():
+        for m, (v0, v1, u) in ms.items():
+            add(f"scenario {s}: {_METRIC_LABELS.get(m, m)}", u, v0, v1)
     for c in result.constraints:
         u = _signal_unit(result, c.signal)
         add(f"constraint {c.name} ({c.scenario}): verified minimum of {c.signal}", u,
@@ -152,6 +155,30 @@ def verified_metrics(result: DesignResult) -> list[dict[str, Any]]:
         add(f"constraint {c.name} ({c.scenario}): verified maximum of {c.signal}", u,
             c.initial_max, c.verified_max)
         add(f"constraint {c.name} ({c.scenario}): margin", u, None, c.margin)
+    return out
+
+
+#: Labels of the comfort metrics of :func:`passenger_ocp.ocp.metrics.design_metrics`.
+_METRIC_LABELS = {"index": "comfort index", "aw": "ISO 2631-1 a_w (Wk, seat_acc_z)",
+                  "vdv": "VDV (Wk, seat_acc_z)", "seat": "SEAT value (Wk)",
+                  "lumbar": "lumbar load (L5S1, L4L5 r.m.s. force deviation)"}
+
+
+def _comfort_metrics(result):
+    """``{scenario: {metric: (initial, optimal, unit)}}``: every comfort metric the design
+    problem's plant provides (:func:`passenger_ocp.ocp.metrics.design_metrics`), on the
+    verified runs; the index is left out (it is in the objective rows)."""
+    from .ocp.metrics import design_metrics
+
+    ver = result.verification
+    if ver.get("optimal") is None:
+        return {}
+    opt = design_metrics(result.problem, ver["optimal"])
+    ini = design_metrics(result.problem, ver["initial"]) if ver.get("initial") else {}
+    out = {}
+    for s, ms in opt.items():
+        out[s] = {m: ((ini.get(s, {}).get(m) or {}).get("value"), d["value"], d["unit"])
+                  for m, d in ms.items() if m != "index"}
     return out
 
 

@@ -101,8 +101,18 @@ def test_design_report_is_valid_and_complete(seat_run):
     for c in summary["constraints"]:
         values += [c["verified_min"], c["verified_max"], c["initial_min"], c["initial_max"],
                    c["margin"]]
+    # the comfort metrics (ISO a_w, VDV, SEAT, lumbar) of both designs in every scenario
+    n_metrics = 0
+    for design in ("initial", "optimal"):
+        for scen, ms in summary["metrics"][design].items():
+            for m, d in ms.items():
+                if m != "index" and d["value"] is not None:
+                    values.append(d["value"])
+                    n_metrics += 1
+    assert n_metrics >= 2 * 2 * 4, summary["metrics"]
     missing = [v for v in values if fmt(v) not in text]
     assert not missing, missing[:5]
+    assert "ISO 2631-1 a_w" in text and "SEAT value" in text
     for scen in summary["per_scenario"]:
         assert f"scenario {scen}" in text
         for design in ("initial", "optimal"):       # the validity verdict of every run
