@@ -36,11 +36,14 @@ MODULES = (
     "passenger_ocp.plotting", "passenger_ocp.plotting.animation",
     "passenger_ocp.plotting.design", "passenger_ocp.plotting.frequency",
     "passenger_ocp.plotting.style",
+    "passenger_ocp.ocp.options", "passenger_ocp.ocp.scenarios", "passenger_ocp.ocp.collocation",
+    "passenger_ocp.ocp.auto", "passenger_ocp.ocp.progress", "passenger_ocp.ocp.profile",
 )
 
 #: Modules (where the callables are defined) not annotated yet: skipped, listed explicitly
 #: (none left: every module above is annotated).
-#: ``passenger_ocp.ocp`` and ``passenger_ocp.control`` are outside this test altogether.
+#: Of ``passenger_ocp.ocp`` and ``passenger_ocp.control`` only the modules listed in
+#: :data:`MODULES` are checked (callables defined in their other modules are skipped).
 NOT_YET_ANNOTATED: tuple[str, ...] = (
 )
 
@@ -51,8 +54,10 @@ _PACKAGES = ("ridecore", "vehicle", "passenger_ocp")
 def _in_scope(module_name):
     if not module_name.startswith(_PACKAGES):
         return False
-    return not any(module_name == m or module_name.startswith(m + ".")
-                   for m in _OUT_OF_SCOPE + NOT_YET_ANNOTATED)
+    if any(module_name == m or module_name.startswith(m + ".") for m in NOT_YET_ANNOTATED):
+        return False
+    return module_name in MODULES or not any(
+        module_name == m or module_name.startswith(m + ".") for m in _OUT_OF_SCOPE)
 
 
 def _callables():

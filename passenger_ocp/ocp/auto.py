@@ -21,7 +21,7 @@ from ..errors import ParameterError
 from .frequency import FrequencyDomain
 from .problem import DesignProblem
 from .shooting import SingleShooting
-from .transcription import Collocation
+from .transcription import Collocation, Transcription
 
 __all__ = ["choose_transcription", "AUTO_MAX_DESIGN_VARIABLES", "AUTO_MAX_HORIZON"]
 
@@ -32,7 +32,7 @@ AUTO_MAX_DESIGN_VARIABLES = 8
 AUTO_MAX_HORIZON = 10.0
 
 
-def choose_transcription(problem):
+def choose_transcription(problem: DesignProblem) -> Transcription:
     """The transcription ``solve(problem, "auto")`` uses (see the module docstring).
 
     Parameters

@@ -20,9 +20,11 @@ Example
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable, Sequence
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import ParameterError
 
@@ -32,7 +34,7 @@ __all__ = ["lagrange_polynomials", "lagrange_basis", "collocation_coefficients",
 SCHEMES = ("radau", "legendre")
 
 
-def lagrange_polynomials(tau):
+def lagrange_polynomials(tau: Sequence[float]) -> list[np.poly1d]:
     """The Lagrange polynomials (``numpy.poly1d``) of the nodes ``tau``."""
     polys = []
     for j in range(len(tau)):
@@ -44,13 +46,14 @@ def lagrange_polynomials(tau):
     return polys
 
 
-def lagrange_basis(tau, points):
+def lagrange_basis(tau: Sequence[float], points: Sequence[float]) -> np.ndarray:
     """``L[r, e]``: the Lagrange polynomial of node ``r`` of ``tau`` at ``points[e]``."""
     return np.array([pl(np.asarray(points, dtype=float)) for pl in lagrange_polynomials(tau)]
                     ).reshape(len(tau), len(points))
 
 
-def collocation_coefficients(d, scheme):
+def collocation_coefficients(d: int, scheme: str
+                             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """``(tau, C, D, B)`` of degree ``d``: nodes ``tau = [0, tau_1 .. tau_d]``, derivative
     matrix ``C[r, j] = l_r'(tau_j)``, continuity ``D[r] = l_r(1)`` and quadrature weights
     ``B[r] = integral_0^1 l_r``."""
@@ -69,13 +72,13 @@ def collocation_coefficients(d, scheme):
     return np.array(tau), C, D, B
 
 
-def refinement_points(tau, k):
+def refinement_points(tau: Sequence[float], k: int) -> np.ndarray:
     """``k`` evenly spaced points inside each gap of the element's nodes ``tau``."""
     return np.array([tau[j] + (i / (k + 1)) * (tau[j + 1] - tau[j])
                      for j in range(len(tau) - 1) for i in range(1, k + 1)])
 
 
-def state_scaling(X, floor=1e-6):
+def state_scaling(X: ArrayLike, floor: float = 1e-6) -> np.ndarray:
     """Scale of every state: its range over the rows of ``X`` (at least ``floor``)."""
     return np.maximum(np.ptp(X, axis=0), floor)
 
@@ -132,18 +135,20 @@ class CollocationGrid:
             object.__setattr__(self, name, v)
 
     @classmethod
-    def uniform(cls, start, length, n, *, degree=3, scheme="radau"):
+    def uniform(cls, start: float, length: float, n: int, *, degree: int = 3,
+                scheme: str = "radau") -> CollocationGrid:
         """``n`` equal elements over ``[start, start + length]``."""
         h = length / n
         edges = np.concatenate([start + h * np.arange(n), [start + length]])
         return cls(edges, degree, scheme, h=np.full(n, h))
 
     @property
-    def n_elements(self):
+    def n_elements(self) -> int:
         """Number of elements ``N``."""
         return int(self.h.size)
 
-    def split(self, Z):
+    def split(self, Z: ca.MX | ca.SX | ca.DM | np.ndarray
+              ) -> tuple[ca.MX | ca.SX | ca.DM | np.ndarray, ...]:
         """``(start nodes, collocation points, end nodes)`` of the state matrix ``Z``
         (columns = :attr:`points`): ``Z[:, node_columns[:-1]]``, the ``d`` points of every
         element in order, ``Z[:, node_columns[1:]]`` (one slicing node each)."""
@@ -151,12 +156,15 @@ class CollocationGrid:
         return (Z[:, nc[:-1]], Z[:, [int(c) for c in self.collocation_columns.ravel()]],
                 Z[:, nc[1:]])
 
-    def element(self, zk, h, S, point):
+    def element(self, zk: Sequence[ca.MX | ca.SX], h: float | ca.MX | ca.SX,
+                S: ca.DM | np.ndarray,
+                point: Callable[[int], tuple[ca.MX | ca.SX, ca.MX | ca.SX | None]]
+                ) -> tuple[list[ca.MX | ca.SX], ca.MX | ca.SX, ca.MX | ca.SX | float]:
         """The equations of one element.
 
         Parameters
         ----------
-        zk : list
+        zk : sequence of CasADi
             ``[z_0, z_1 .. z_d]`` scaled states (CasADi) at the start node and the points.
         h : float or CasADi scalar
             Element length.
@@ -172,7 +180,7 @@ class CollocationGrid:
             ``h xdot_j / S - sum_r C[r, j] z_r`` for ``j = 1 .. d``.
         z_end : CasADi
             The state at the element's end, ``sum_r D[r] z_r``.
-        quadrature : CasADi or 0
+        quadrature : CasADi or float
             ``sum_j B[j] h q_j``.
         """
         C, D, B, d = self.C, self.D, self.B, self.degree

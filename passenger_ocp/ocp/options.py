@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Any
 
 from ..errors import ParameterError
 
@@ -156,7 +157,7 @@ class IpoptOptions:
             if not (isinstance(item, tuple) and len(item) == 2 and isinstance(item[0], str)):
                 raise ParameterError(f"IpoptOptions.extra must be (name, value) pairs, got {item!r}")
 
-    def replace(self, **changes):
+    def replace(self, **changes: Any) -> IpoptOptions:
         """A copy with the named options changed.
 
         Raises
@@ -170,7 +171,7 @@ class IpoptOptions:
             raise ParameterError(f"unknown IpoptOptions {unknown}; valid: {', '.join(sorted(valid))}")
         return dataclasses.replace(self, **changes)
 
-    def to_casadi(self):
+    def to_casadi(self) -> dict[str, Any]:
         """The ``nlpsol`` options dict (``ipopt.*`` entries plus CasADi's own)."""
         ip = {
             "max_iter": self.max_iter,

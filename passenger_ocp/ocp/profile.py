@@ -20,13 +20,18 @@ import dataclasses
 import math
 import time
 import warnings
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputShapeError, ModelValidityWarning, ParameterError, SolverError
 from ..validity import assess
 from ._checks import number
 from .result import ScenarioVerification
+
+if TYPE_CHECKING:
+    from .speed import SpeedProblem
 
 __all__ = ["ProfileVerification", "simulate_profile", "constant_speed_drive"]
 
@@ -75,7 +80,7 @@ class ProfileVerification(ScenarioVerification):
     jerk_max: float
     max_rotation_deg: float
 
-    def to_dict(self):
+    def to_dict(self) -> dict[str, Any]:
         """JSON-able fields (no time history)."""
         return {k: getattr(self, k) for k in (
             "label", "exact", "travel_time", "index", "objective", "breakdown", "per_joint",
@@ -120,8 +125,10 @@ def _per_joint(terms):
     return out
 
 
-def simulate_profile(problem, t_knots=None, a_knots=None, *, speed=None, exact=True, dt=1e-3,
-                     label="profile", rtol=1e-7, atol=1e-9):
+def simulate_profile(problem: SpeedProblem, t_knots: ArrayLike | None = None,
+                     a_knots: ArrayLike | None = None, *, speed: float | None = None,
+                     exact: bool = True, dt: float = 1e-3, label: str = "profile",
+                     rtol: float = 1e-7, atol: float = 1e-9) -> ProfileVerification:
     """Drive the problem's road with an acceleration history in the time domain.
 
     Parameters
@@ -216,7 +223,9 @@ def simulate_profile(problem, t_knots=None, a_knots=None, *, speed=None, exact=T
         jerk_max=float(np.abs(jerk).max()) if jerk.size else 0.0, max_rotation_deg=rot)
 
 
-def constant_speed_drive(problem, travel_time=None, *, speed=None, exact=True, dt=1e-3):
+def constant_speed_drive(problem: SpeedProblem, travel_time: float | None = None, *,
+                         speed: float | None = None, exact: bool = True,
+                         dt: float = 1e-3) -> ProfileVerification:
     """The constant-speed drive over the problem's road with the given travel time (s)
     (speed ``length / travel_time``) or ``speed`` (m/s); a :class:`ProfileVerification`.
 

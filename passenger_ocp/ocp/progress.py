@@ -27,6 +27,8 @@ import dataclasses
 import math
 import sys
 import time
+from collections.abc import Callable
+from typing import Any, TextIO
 
 import casadi as ca
 
@@ -121,27 +123,27 @@ class RoundFinished:
 class Progress:
     """Observer of :func:`~passenger_ocp.ocp.solve` (override the events you need)."""
 
-    def round_started(self, event):
+    def round_started(self, event: RoundEvent) -> None:
         """A :class:`RoundEvent`."""
 
-    def iteration(self, event):
+    def iteration(self, event: IterationEvent) -> None:
         """An :class:`IterationEvent`."""
 
-    def round_finished(self, event):
+    def round_finished(self, event: RoundFinished) -> None:
         """A :class:`RoundFinished`."""
 
 
 class CallbackProgress(Progress):
     """``fn(iteration, objective)`` at every IPOPT iteration (``solve(callback=fn)``)."""
 
-    def __init__(self, fn):
+    def __init__(self, fn: Callable[[int, float], Any]) -> None:
         if not callable(fn):
             from ..errors import ParameterError
 
             raise ParameterError(f"callback must be callable, got {fn!r}")
         self.fn = fn
 
-    def iteration(self, event):
+    def iteration(self, event: IterationEvent) -> None:
         self.fn(event.iteration, event.objective)
 
 
@@ -159,7 +161,7 @@ class ProgressPrinter(Progress):
         Print every ``every``-th iteration (default 1).
     """
 
-    def __init__(self, stream=None, *, every=1):
+    def __init__(self, stream: TextIO | None = None, *, every: int = 1) -> None:
         self.stream = stream
         self.every = max(1, int(every))
 
@@ -167,17 +169,17 @@ class ProgressPrinter(Progress):
         out = self.stream if self.stream is not None else sys.stdout
         print(text, file=out, flush=True)
 
-    def round_started(self, event):
+    def round_started(self, event: RoundEvent) -> None:
         self._print(f"round {event.round}" + (" (warm)" if event.warm else "")
                     + f": {event.reason}")
 
-    def iteration(self, event):
+    def iteration(self, event: IterationEvent) -> None:
         if event.iteration % self.every == 0:
             self._print(f"  it {event.iteration:3d}  objective {event.objective:.6e}  inf_pr "
                         f"{event.inf_pr:.1e}  inf_du {event.inf_du:.1e}  mu {event.mu:.1e}  "
                         f"{event.elapsed:.1f} s")
 
-    def round_finished(self, event):
+    def round_finished(self, event: RoundFinished) -> None:
         ver = "" if math.isnan(event.verified) else f", verified {event.verified:.6e}"
         feas = "" if event.feasible is None else (", constraints hold" if event.feasible
                                                   else ", a constraint is violated")

@@ -16,11 +16,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputShapeError, ParameterError
 from ._checks import positive, real
+
+if TYPE_CHECKING:
+    import vehicle
 
 __all__ = ["Scenario", "RoadSpectrum", "base_velocity_scenario", "hump_scenario",
            "random_heave_scenario", "road_scenario", "DEFAULT_SEAT_SCENARIO"]
@@ -63,14 +69,14 @@ class RoadSpectrum:
         if not 0 < lo < hi:
             raise ParameterError(f"RoadSpectrum.band must be 0 < n_min < n_max, got {self.band}")
 
-    def temporal_psd(self, f):
+    def temporal_psd(self, f: ArrayLike) -> np.ndarray:
         """One-sided PSD of the front-tyre elevation (m^2/Hz) at temporal frequencies f (Hz)."""
         f = np.asarray(f, dtype=float)
         n = f / self.speed
         g = self.gd_n0 * (n / self.n0) ** (-self.waviness) / self.speed
         return np.where((n >= self.band[0]) & (n <= self.band[1]), g, 0.0)
 
-    def frequency_band(self):
+    def frequency_band(self) -> tuple[float, float]:
         """``(f_min, f_max)`` in Hz."""
         return self.band[0] * self.speed, self.band[1] * self.speed
 
@@ -178,11 +184,11 @@ class Scenario:
         object.__setattr__(self, "weight", w)
 
     @property
-    def duration(self):
+    def duration(self) -> float:
         """Horizon length ``t[-1] - t[0]`` (s)."""
         return float(self.t[-1] - self.t[0])
 
-    def input_at(self, times):
+    def input_at(self, times: ArrayLike) -> np.ndarray:
         """Inputs at ``times`` (s), interpolated as the scenario's ``hold`` says; (n, nu)."""
         times = np.asarray(times, dtype=float).ravel()
         if self.hold == "linear":
@@ -214,8 +220,10 @@ def _grid(duration, dt):
     return np.linspace(0.0, n * dt, n + 1)
 
 
-def base_velocity_scenario(name, t, *, heave=None, cruise=None, pitch=None, weight=1.0,
-                           hold="auto", description=""):
+def base_velocity_scenario(name: str, t: ArrayLike, *, heave: ArrayLike | None = None,
+                           cruise: ArrayLike | None = None, pitch: ArrayLike | None = None,
+                           weight: float = 1.0, hold: str = "auto",
+                           description: str = "") -> Scenario:
     """A passenger scenario from seat-base velocity histories.
 
     Parameters
@@ -243,9 +251,11 @@ def base_velocity_scenario(name, t, *, heave=None, cruise=None, pitch=None, weig
                     description=description)
 
 
-def hump_scenario(*, speed=10.0, length=0.5, height=0.03, shape="cosine", duration=2.5,
-                  dt=1e-3, lead=0.2, channels=("heave", "cruise", "pitch"), vehicle_params=None,
-                  name=None, weight=1.0):
+def hump_scenario(*, speed: float = 10.0, length: float = 0.5, height: float = 0.03,
+                  shape: str = "cosine", duration: float = 2.5, dt: float = 1e-3,
+                  lead: float = 0.2, channels: Sequence[str] = ("heave", "cruise", "pitch"),
+                  vehicle_params: vehicle.HalfCarParameters | None = None,
+                  name: str | None = None, weight: float = 1.0) -> Scenario:
     """Seat-base velocities of the default half-car crossing an obstacle.
 
     Parameters
@@ -302,8 +312,9 @@ def hump_scenario(*, speed=10.0, length=0.5, height=0.03, shape="cosine", durati
     return Scenario(name, t, u, weight=weight, description=desc)
 
 
-def random_heave_scenario(*, rms=0.05, band=(1.0, 20.0), duration=3.0, dt=1e-3, seed=0,
-                          name=None, weight=1.0):
+def random_heave_scenario(*, rms: float = 0.05, band: tuple[float, float] = (1.0, 20.0),
+                          duration: float = 3.0, dt: float = 1e-3, seed: int | None = 0,
+                          name: str | None = None, weight: float = 1.0) -> Scenario:
     """Band-limited random seat-base heave velocity (zero cruise and pitch).
 
     A sum of cosines with equal amplitudes at the FFT frequencies inside ``band`` (Hz) and
@@ -328,8 +339,9 @@ def random_heave_scenario(*, rms=0.05, band=(1.0, 20.0), duration=3.0, dt=1e-3, 
                                               f"rms {rms:g} m/s, seed {seed}")
 
 
-def road_scenario(road, *, speed, duration, dt=1e-3, lead=0.0, wheelbase=None, name=None,
-                  weight=1.0):
+def road_scenario(road: vehicle.RoadProfile, *, speed: float, duration: float,
+                  dt: float = 1e-3, lead: float = 0.0, wheelbase: float | None = None,
+                  name: str | None = None, weight: float = 1.0) -> Scenario:
     """Road inputs of :class:`VehiclePassengerPlant` at constant speed.
 
     The front tyre is at distance ``lead_distance + speed * t``; the rear one a wheelbase
