@@ -38,6 +38,8 @@ MODULES = (
     "passenger_ocp.plotting.style",
     "passenger_ocp.ocp.options", "passenger_ocp.ocp.scenarios", "passenger_ocp.ocp.collocation",
     "passenger_ocp.ocp.auto", "passenger_ocp.ocp.progress", "passenger_ocp.ocp.profile",
+    "passenger_ocp.ocp.objectives", "passenger_ocp.ocp.metrics", "passenger_ocp.ocp.seat",
+    "passenger_ocp.ocp.suspension", "passenger_ocp.ocp.combined",
 )
 
 #: Modules (where the callables are defined) not annotated yet: skipped, listed explicitly

@@ -41,6 +41,8 @@ at the static state (car at rest relative to a level road) and the whole horizon
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -50,6 +52,14 @@ from .scenarios import road_scenario
 from .solve import solve
 from .suspension import default_road_scenario, suspension_problem
 
+if TYPE_CHECKING:
+    from .options import IpoptOptions
+    from .problem import DesignProblem
+    from .progress import Progress
+    from .result import DesignResult
+    from .scenarios import Scenario
+    from .transcription import Transcription
+
 __all__ = ["short_random_road_scenario", "hump_duration", "combined_scenarios",
            "combined_problem", "design_combined", "COMBINED_WEIGHTS"]
 
@@ -58,8 +68,10 @@ __all__ = ["short_random_road_scenario", "hump_duration", "combined_scenarios",
 COMBINED_WEIGHTS = (1.0, 1.0, 10.0)
 
 
-def short_random_road_scenario(road_class="C", *, speed=10.0, duration=2.0, seed=1, fade=3.0,
-                               band=(0.011, 2.83), dt=1e-3, weight=1.0, name=None):
+def short_random_road_scenario(road_class: str = "C", *, speed: float = 10.0,
+                               duration: float = 2.0, seed: int = 1, fade: float = 3.0,
+                               band: tuple[float, float] = (0.011, 2.83), dt: float = 1e-3,
+                               weight: float = 1.0, name: str | None = None) -> Scenario:
     """A short ISO 8608 random-road run for the time-domain transcriptions.
 
     A realization of :func:`vehicle.iso8608` (generated 200 m long or longer, so that its
@@ -120,7 +132,8 @@ def short_random_road_scenario(road_class="C", *, speed=10.0, duration=2.0, seed
                          name=name or f"iso8608_{road_class.upper()}_{speed:g}mps_{duration:g}s")
 
 
-def hump_duration(speed, *, length=3.7, lead=0.2, settle=0.4):
+def hump_duration(speed: float, *, length: float = 3.7, lead: float = 0.2,
+                  settle: float = 0.4) -> float:
     """Horizon (s) of a hump run: the rear tyre leaves the hump, then ``settle`` s.
 
     ``lead + (length + wheelbase) / speed + settle`` with the default car's wheelbase
@@ -134,10 +147,12 @@ def hump_duration(speed, *, length=3.7, lead=0.2, settle=0.4):
     return math.ceil(t * 10.0 - 1e-9) / 10.0
 
 
-def combined_scenarios(*, hump_speeds=(6.0, 9.0), weights=COMBINED_WEIGHTS,
-                       hump_height=0.07, hump_length=3.7, road_class="C", road_speed=10.0,
-                       road_duration=2.0, road_seed=1, road_band=(0.011, 2.83),
-                       settle=0.4):
+def combined_scenarios(*, hump_speeds: Sequence[float] = (6.0, 9.0),
+                       weights: Sequence[float] = COMBINED_WEIGHTS, hump_height: float = 0.07,
+                       hump_length: float = 3.7, road_class: str | None = "C",
+                       road_speed: float = 10.0, road_duration: float = 2.0,
+                       road_seed: int = 1, road_band: tuple[float, float] = (0.011, 2.83),
+                       settle: float = 0.4) -> list[Scenario]:
     """The default scenario set of the combined design.
 
     Parameters
@@ -179,8 +194,10 @@ def combined_scenarios(*, hump_speeds=(6.0, 9.0), weights=COMBINED_WEIGHTS,
     return out
 
 
-def combined_problem(*, scenarios=None, variables=None, seat_variables=("k_seat", "b_seat"),
-                     **suspension_kwargs):
+def combined_problem(*, scenarios: Sequence[Scenario] | None = None,
+                     variables: Sequence[str] | Mapping[str, tuple[float, ...]] | None = None,
+                     seat_variables: Sequence[str] = ("k_seat", "b_seat"),
+                     **suspension_kwargs: Any) -> DesignProblem:
     """Seat + suspension :class:`DesignProblem` over several weighted scenarios.
 
     Parameters
@@ -208,8 +225,10 @@ def combined_problem(*, scenarios=None, variables=None, seat_variables=("k_seat"
                               **suspension_kwargs)
 
 
-def design_combined(*, transcription=None, options=None, callback=None, progress=None,
-                    **problem_kwargs):
+def design_combined(*, transcription: Transcription | str | None = None,
+                    options: IpoptOptions | None = None,
+                    callback: Callable[[int, float], Any] | None = None,
+                    progress: Progress | None = None, **problem_kwargs: Any) -> DesignResult:
     """Build :func:`combined_problem` from ``problem_kwargs`` and :func:`solve` it
     (``transcription``, ``options``, ``callback`` and ``progress`` as in :func:`solve`).
 

@@ -43,10 +43,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..comfort.iso2631 import (default_comfort_channels, rms, vdv, weight_signal,
                                weighting_parameters, weighting_state_space)
@@ -55,6 +57,13 @@ from ._checks import flag, real
 from .objectives import ComfortObjective, Objective, ObjectiveExpression, ObjectiveValue
 from .plants import SignalFilter
 from .problem import PathConstraint
+
+if TYPE_CHECKING:
+    from ridecore.response import TimeResponse
+
+    from .plants import Plant
+    from .problem import DesignProblem
+    from .result import DesignVerification
 
 __all__ = [
     "WeightedAcceleration",
@@ -85,8 +94,9 @@ LUMBAR_SIGNALS = ("L5S1_axial_force", "L5S1_shear_force", "L4L5_axial_force",
 # ------------------------------------------------------------------------------------------
 # the filters
 # ------------------------------------------------------------------------------------------
-def weighting_filter(weighting, source, *, kind="signal", derivative=False, high_pass=True,
-                     low_pass=True):
+def weighting_filter(weighting: str, source: str, *, kind: str = "signal",
+                     derivative: bool = False, high_pass: bool = True,
+                     low_pass: bool = True) -> SignalFilter:
     """The ISO 2631-1 weighting ``weighting`` as a
     :class:`~passenger_ocp.ocp.plants.SignalFilter` driven by ``source``.
 
@@ -253,17 +263,17 @@ class _WeightedChannels(Objective):
         return weighting_filter(weighting, _resolve(plant, signal),
                                 high_pass=self.high_pass, low_pass=self.low_pass)
 
-    def check(self, plant):
+    def check(self, plant: Plant) -> None:
         for sig, _, _ in self.channels:
             _resolve(plant, sig)
 
-    def signal_filters(self, plant):
+    def signal_filters(self, plant: Plant) -> tuple[SignalFilter, ...]:
         return tuple(self._filter(plant, s, w) for s, w, _ in self.channels)
 
     def _value(self, m, T):
         raise NotImplementedError
 
-    def expression(self, plant):
+    def expression(self, plant: Plant) -> ObjectiveExpression:
         names = [f.name for f in self.signal_filters(plant)]
         sig = plant.signal_function(names)
         x, u, th = (ca.SX.sym("x", plant.nx), ca.SX.sym("u", plant.nu),
@@ -332,7 +342,8 @@ class WeightedAcceleration(_WeightedChannels):
     def _value(self, m, T):
         return _root(_total(m), 2)
 
-    def evaluate(self, plant, response, p, x_eq, window=None):
+    def evaluate(self, plant: Plant, response: TimeResponse, p: ArrayLike, x_eq: ArrayLike,
+                 window: tuple[float, float] | None = None) -> ObjectiveValue:
         br, tot = {}, 0.0
         for sig, w, k in self.channels:
             aw, _ = self._weighted(plant, response, sig, w)
@@ -342,7 +353,7 @@ class WeightedAcceleration(_WeightedChannels):
         total = math.sqrt(tot)
         return ObjectiveValue(total, br, {self.name: total})
 
-    def mean_square_parts(self, plant):
+    def mean_square_parts(self, plant: Plant) -> list[tuple[Any, ...]]:
         names = [f.name for f in self.signal_filters(plant)]
         return [(self.name, 1.0, names, np.array([k * k for _, _, k in self.channels]),
                  "sqrt")]
@@ -385,7 +396,8 @@ class VibrationDoseValue(_WeightedChannels):
     def _value(self, m, T):
         return _root(_total(m) * T, 4)
 
-    def evaluate(self, plant, response, p, x_eq, window=None):
+    def evaluate(self, plant: Plant, response: TimeResponse, p: ArrayLike, x_eq: ArrayLike,
+                 window: tuple[float, float] | None = None) -> ObjectiveValue:
         br, tot = {}, 0.0
         for sig, w, k in self.channels:
             aw, fs = self._weighted(plant, response, sig, w)
@@ -461,11 +473,11 @@ class SEATValue(Objective):
             fl = plant.resolve_signal(fl)
         return fl, kind
 
-    def check(self, plant):
+    def check(self, plant: Plant) -> None:
         self._floor(plant)
         _resolve(plant, self.seat)
 
-    def signal_filters(self, plant):
+    def signal_filters(self, plant: Plant) -> tuple[SignalFilter, ...]:
         fl, kind = self._floor(plant)
         return (weighting_filter(self.weighting, _resolve(plant, self.seat)),
                 weighting_filter(self.weighting, fl, kind=kind,
@@ -477,7 +489,7 @@ class SEATValue(Objective):
             return math.sqrt(float(m[0]) / float(m[1]))
         return ca.sqrt(m[0] / m[1])
 
-    def expression(self, plant):
+    def expression(self, plant: Plant) -> ObjectiveExpression:
         names = [f.name for f in self.signal_filters(plant)]
         sig = plant.signal_function(names)
         x, u, th = (ca.SX.sym("x", plant.nx), ca.SX.sym("u", plant.nu),
@@ -493,7 +505,8 @@ class SEATValue(Objective):
         return ObjectiveExpression(integrand, reference, tuple(names), self._value,
                                    ((self.name, self._value),), False)
 
-    def evaluate(self, plant, response, p, x_eq, window=None):
+    def evaluate(self, plant: Plant, response: TimeResponse, p: ArrayLike, x_eq: ArrayLike,
+                 window: tuple[float, float] | None = None) -> ObjectiveValue:
         fs = _sample_rate(response.t)
         t = np.asarray(response.t, dtype=float)
         fl, kind = self._floor(plant)
@@ -571,14 +584,14 @@ class LumbarLoad(Objective):
                                  f"{plant.name} has none")
         return [plant.passenger_signal(s) for s in self.signals]
 
-    def check(self, plant):
+    def check(self, plant: Plant) -> None:
         self._names(plant)
 
     @staticmethod
     def _value(m, T):
         return _root(_total(m), 2)
 
-    def expression(self, plant):
+    def expression(self, plant: Plant) -> ObjectiveExpression:
         names = self._names(plant)
         sig = plant.signal_function(names)
         x, u, th = (ca.SX.sym("x", plant.nx), ca.SX.sym("u", plant.nu),
@@ -593,7 +606,8 @@ class LumbarLoad(Objective):
         return ObjectiveExpression(integrand, reference, tuple(names), self._value,
                                    ((self.name, self._value),), False)
 
-    def evaluate(self, plant, response, p, x_eq, window=None):
+    def evaluate(self, plant: Plant, response: TimeResponse, p: ArrayLike, x_eq: ArrayLike,
+                 window: tuple[float, float] | None = None) -> ObjectiveValue:
         names = self._names(plant)
         t = np.asarray(response.t, dtype=float)
         sel = _selection(t, window)
@@ -612,14 +626,15 @@ class LumbarLoad(Objective):
         return ObjectiveValue(total, br, {self.name: total})
 
 
-def lumbar_peak_constraints(limit, signals=LUMBAR_SIGNALS):
+def lumbar_peak_constraints(limit: float, signals: str | Sequence[str] = LUMBAR_SIGNALS
+                            ) -> list[PathConstraint]:
     """Path constraints ``|F - F_eq| <= limit`` on the model's lumbar joint forces.
 
     Parameters
     ----------
     limit : float
         Largest deviation from the static force (N, > 0).
-    signals : sequence of str
+    signals : str or sequence of str
         Force signals (default :data:`LUMBAR_SIGNALS`).
 
     Returns
@@ -647,7 +662,7 @@ def lumbar_peak_constraints(limit, signals=LUMBAR_SIGNALS):
 # ------------------------------------------------------------------------------------------
 # by name
 # ------------------------------------------------------------------------------------------
-def metric_objective(name):
+def metric_objective(name: str) -> Objective:
     """The objective of metric ``name`` with its defaults.
 
     Parameters
@@ -677,7 +692,8 @@ def metric_objective(name):
     return makers[name]()
 
 
-def design_metrics(problem, verification):
+def design_metrics(problem: DesignProblem, verification: DesignVerification
+                   ) -> dict[str, dict[str, dict[str, Any]]]:
     """Every metric that applies to ``problem``'s plant, evaluated on a verified design.
 
     Parameters

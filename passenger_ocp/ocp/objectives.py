@@ -27,13 +27,20 @@ from __future__ import annotations
 import abc
 import dataclasses
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import ParameterError
 from ._checks import real
+
+if TYPE_CHECKING:
+    from ridecore.response import TimeResponse
+
+    from .plants import Plant, SignalFilter
 
 __all__ = [
     "Objective",
@@ -82,12 +89,12 @@ class ObjectiveExpression:
     least_squares: bool
 
     @property
-    def nq(self):
+    def nq(self) -> int:
         """Number of quadratures."""
         return int(self.integrand.size1_out(0))
 
     @property
-    def nr(self):
+    def nr(self) -> int:
         """Size of the reference vector."""
         return int(self.integrand.size1_in(3))
 
@@ -137,11 +144,11 @@ class Objective(abc.ABC):
     #: Label of the objective's value in results (e.g. ``result.terms[name]``).
     name = "objective"
 
-    def check(self, plant):
+    def check(self, plant: Plant) -> None:
         """Raise ``ParameterError``/``SignalError`` if ``plant`` cannot provide what the
         objective needs (default: nothing to check)."""
 
-    def signal_filters(self, plant):
+    def signal_filters(self, plant: Plant) -> tuple[SignalFilter, ...]:
         """The :class:`~passenger_ocp.ocp.plants.SignalFilter` states the objective needs
         appended to ``plant`` (default none). :attr:`DesignProblem.nlp_plant` appends
         them; :meth:`expression` then receives the augmented plant, whose signals include
@@ -149,17 +156,18 @@ class Objective(abc.ABC):
         return ()
 
     @abc.abstractmethod
-    def expression(self, plant):
+    def expression(self, plant: Plant) -> ObjectiveExpression:
         """The :class:`ObjectiveExpression` of this objective for ``plant``."""
 
     @abc.abstractmethod
-    def evaluate(self, plant, response, p, x_eq, window=None):
+    def evaluate(self, plant: Plant, response: TimeResponse, p: ArrayLike, x_eq: ArrayLike,
+                 window: tuple[float, float] | None = None) -> ObjectiveValue:
         """Exact value on a verified run.
 
         Parameters
         ----------
         plant : Plant
-        response : object
+        response : ridecore.TimeResponse
             The verified simulation (``.t`` in s and signals by name, as the plant's
             ``simulate`` returns it).
         p : numpy.ndarray
@@ -174,7 +182,7 @@ class Objective(abc.ABC):
         ObjectiveValue
         """
 
-    def mean_square_parts(self, plant):
+    def mean_square_parts(self, plant: Plant) -> list[tuple[Any, ...]]:
         """The objective as weighted mean squares of plant signals, what the
         frequency-domain transcription can express: a list of ``(label, weight, signal
         names, signal weights)``, one per component, with the component's value
@@ -215,7 +223,7 @@ class _MeanSquare(Objective):
     def _integrand(self, y, r, wv):
         """``(L, terms, e)`` of signals ``y`` against ``r`` with weights ``wv``."""
 
-    def expression(self, plant):
+    def expression(self, plant: Plant) -> ObjectiveExpression:
         names, weights, term_names = self._signals(plant)
         sig = plant.signal_function(list(names))
         x, u, th, r = _symbols(plant, len(names))
@@ -229,7 +237,7 @@ class _MeanSquare(Objective):
         return ObjectiveExpression(integrand, reference, tuple(term_names), _average,
                                    ((self.name, _average),), True)
 
-    def mean_square_parts(self, plant):
+    def mean_square_parts(self, plant: Plant) -> list[tuple[Any, ...]]:
         names, weights, _ = self._signals(plant)
         return [(self.name, 1.0, list(names), np.asarray(weights, dtype=float))]
 
@@ -276,7 +284,7 @@ class ComfortObjective(_MeanSquare):
         if isinstance(self.weights, Mapping):
             object.__setattr__(self, "weights", tuple(sorted(self.weights.items())))
 
-    def weight_spec(self):
+    def weight_spec(self) -> Mapping[str, float] | str | None:
         """Weights in the form :func:`~passenger_ocp.comfort.index.comfort_weights` takes."""
         if isinstance(self.weights, tuple):
             return dict(self.weights)
@@ -288,7 +296,7 @@ class ComfortObjective(_MeanSquare):
         return comfort_weights(model, joints=self.joints, directions=self.directions,
                                weights=self.weight_spec())
 
-    def check(self, plant):
+    def check(self, plant: Plant) -> None:
         model = plant.passenger
         if model is None:
             raise ParameterError(f"{plant.name} has no passenger: use a QuadraticObjective")
@@ -302,7 +310,8 @@ class ComfortObjective(_MeanSquare):
         terms = wv * (y - r) ** 2
         return ca.sum1(terms), terms, ca.sqrt(wv) * (y - r)
 
-    def evaluate(self, plant, response, p, x_eq, window=None):
+    def evaluate(self, plant: Plant, response: TimeResponse, p: ArrayLike, x_eq: ArrayLike,
+                 window: tuple[float, float] | None = None) -> ObjectiveValue:
         from ..comfort.index import comfort_index
 
         pp, xp, rp = plant.passenger_parts(p, x_eq, response)
@@ -353,7 +362,7 @@ class QuadraticObjective(_MeanSquare):
             raise ParameterError(f"reference must be 'equilibrium' or 'zero', got {self.reference!r}")
         object.__setattr__(self, "weights", w)
 
-    def check(self, plant):
+    def check(self, plant: Plant) -> None:
         for k, _ in self.weights:
             plant.resolve_signal(k)
 
@@ -369,7 +378,8 @@ class QuadraticObjective(_MeanSquare):
         terms = e ** 2
         return ca.sum1(terms), terms, e
 
-    def evaluate(self, plant, response, p, x_eq, window=None):
+    def evaluate(self, plant: Plant, response: TimeResponse, p: ArrayLike, x_eq: ArrayLike,
+                 window: tuple[float, float] | None = None) -> ObjectiveValue:
         t = np.asarray(response.t)
         sel = slice(None) if window is None else (t >= window[0]) & (t <= window[1])
         T = t[sel][-1] - t[sel][0]
@@ -404,7 +414,7 @@ class TravelTime(Objective):
 
     name = "travel_time"
 
-    def expression(self, plant):
+    def expression(self, plant: Plant) -> ObjectiveExpression:
         x, u, th, r = _symbols(plant, 0)
         none = ca.SX(0, 1)
         integrand = ca.Function("objective_integrand", [x, u, th, r], [none, none, none],
@@ -413,7 +423,8 @@ class TravelTime(Objective):
         return ObjectiveExpression(integrand, reference, (), _horizon,
                                    ((self.name, _horizon),), False)
 
-    def evaluate(self, plant, response, p, x_eq, window=None):
+    def evaluate(self, plant: Plant, response: TimeResponse, p: ArrayLike, x_eq: ArrayLike,
+                 window: tuple[float, float] | None = None) -> ObjectiveValue:
         t0, t1 = _window(response.t, window)
         return ObjectiveValue(t1 - t0, {}, {self.name: t1 - t0})
 
@@ -468,7 +479,7 @@ class WeightedSum(Objective):
             raise ParameterError("a weighted sum needs at least one term with a positive weight")
         object.__setattr__(self, "terms", tuple(out))
 
-    def labels(self):
+    def labels(self) -> list[str]:
         """The name of every term (unique: repeated names get ``#2``, ``#3``)."""
         seen, out = {}, []
         for _, o in self.terms:
@@ -476,18 +487,18 @@ class WeightedSum(Objective):
             out.append(o.name if seen[o.name] == 1 else f"{o.name}#{seen[o.name]}")
         return out
 
-    def check(self, plant):
+    def check(self, plant: Plant) -> None:
         for _, o in self.terms:
             o.check(plant)
 
-    def signal_filters(self, plant):
+    def signal_filters(self, plant: Plant) -> tuple[SignalFilter, ...]:
         out = {}
         for _, o in self.terms:
             for f in o.signal_filters(plant):
                 out.setdefault(f.name, f)
         return tuple(out.values())
 
-    def expression(self, plant):
+    def expression(self, plant: Plant) -> ObjectiveExpression:
         exprs = [o.expression(plant) for _, o in self.terms]
         weights = [w for w, _ in self.terms]
         nr = [e.nr for e in exprs]
@@ -522,7 +533,8 @@ class WeightedSum(Objective):
         return ObjectiveExpression(integrand, reference, names, value, tuple(parts),
                                    all(ex.least_squares for ex in exprs))
 
-    def evaluate(self, plant, response, p, x_eq, window=None):
+    def evaluate(self, plant: Plant, response: TimeResponse, p: ArrayLike, x_eq: ArrayLike,
+                 window: tuple[float, float] | None = None) -> ObjectiveValue:
         total, breakdown, parts = 0.0, {}, {}
         for (w, o), label in zip(self.terms, self.labels()):
             v = o.evaluate(plant, response, p, x_eq, window)
@@ -532,7 +544,7 @@ class WeightedSum(Objective):
             parts[label] = v.value
         return ObjectiveValue(float(total), breakdown, parts)
 
-    def mean_square_parts(self, plant):
+    def mean_square_parts(self, plant: Plant) -> list[tuple[Any, ...]]:
         out = []
         for (w, o), label in zip(self.terms, self.labels()):
             for part in o.mean_square_parts(plant):

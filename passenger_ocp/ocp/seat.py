@@ -25,7 +25,8 @@ passenger leans on the backrest at rest.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 from ..errors import ParameterError
 from .plants import PassengerPlant
@@ -33,6 +34,15 @@ from .objectives import ComfortObjective
 from .problem import DesignProblem, DesignVariable, PathConstraint
 from .scenarios import DEFAULT_SEAT_SCENARIO, hump_scenario
 from .solve import solve
+
+if TYPE_CHECKING:
+    from ..model import PassengerModel
+    from .objectives import Objective
+    from .options import IpoptOptions
+    from .progress import Progress
+    from .result import DesignResult
+    from .scenarios import Scenario
+    from .transcription import Transcription
 
 __all__ = ["SEAT_VARIABLES", "SEAT_OPTIONAL", "seat_problem", "design_seat"]
 
@@ -53,8 +63,12 @@ SEAT_OPTIONAL = {
 }
 
 
-def seat_problem(*, variables=None, include=(), travel_limit=0.02, keep_contact=True,
-                 scenarios=None, objective=None, model=None, form="nonlinear"):
+def seat_problem(*, variables: Sequence[str] | Mapping[str, tuple[float, ...] | DesignVariable]
+                 | None = None, include: Sequence[str] = (), travel_limit: float = 0.02,
+                 keep_contact: bool = True,
+                 scenarios: Scenario | Sequence[Scenario] | None = None,
+                 objective: Objective | None = None, model: PassengerModel | None = None,
+                 form: str = "nonlinear") -> DesignProblem:
     """The seat-design :class:`DesignProblem`.
 
     Parameters
@@ -118,8 +132,10 @@ def seat_problem(*, variables=None, include=(), travel_limit=0.02, keep_contact=
                          constraints=cons)
 
 
-def design_seat(*, transcription="auto", options=None, callback=None, progress=None,
-                **problem_kwargs):
+def design_seat(*, transcription: Transcription | str | None = "auto",
+                options: IpoptOptions | None = None,
+                callback: Callable[[int, float], Any] | None = None,
+                progress: Progress | None = None, **problem_kwargs: Any) -> DesignResult:
     """Build :func:`seat_problem` from ``problem_kwargs`` and :func:`solve` it
     (``transcription``, ``options``, ``callback`` and ``progress`` as in :func:`solve`;
     the default ``'auto'`` is :class:`~passenger_ocp.ocp.SingleShooting` for the default

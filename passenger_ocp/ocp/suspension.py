@@ -22,7 +22,8 @@ built into :class:`vehicle.HalfCar`), so the equilibrium block is the passenger'
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 from ..errors import ParameterError
 from .plants import VehiclePassengerPlant
@@ -30,6 +31,13 @@ from .objectives import ComfortObjective
 from .problem import DesignProblem, DesignVariable, PathConstraint
 from .scenarios import road_scenario
 from .seat import SEAT_OPTIONAL, SEAT_VARIABLES
+
+if TYPE_CHECKING:
+    import vehicle
+
+    from ..model import PassengerModel
+    from .objectives import Objective
+    from .scenarios import Scenario
 
 __all__ = ["SUSPENSION_VARIABLES", "suspension_problem", "default_road_scenario"]
 
@@ -43,8 +51,9 @@ SUSPENSION_VARIABLES = {
 }
 
 
-def default_road_scenario(*, speed=8.0, length=3.7, height=0.07, duration=2.5, lead=0.2,
-                          shape="circular", name=None, weight=1.0):
+def default_road_scenario(*, speed: float = 8.0, length: float = 3.7, height: float = 0.07,
+                          duration: float = 2.5, lead: float = 0.2, shape: str = "circular",
+                          name: str | None = None, weight: float = 1.0) -> Scenario:
     """Road inputs of the default obstacle for :class:`VehiclePassengerPlant`: a round-top
     road hump (:class:`vehicle.CircularHump`) 3.7 m long and 7 cm high at 8 m/s (29 km/h),
     reached 0.2 s after the start; 2.5 s.
@@ -63,10 +72,16 @@ def default_road_scenario(*, speed=8.0, length=3.7, height=0.07, duration=2.5, l
                          f"road_{shape}_{height * 100:g}cm_{speed:g}mps", weight=weight)
 
 
-def suspension_problem(*, variables=None, with_seat=False, seat_variables=("k_seat", "b_seat"),
-                       travel_limit=0.07, tyre_load_margin=0.1, cushion_limit=0.02,
-                       scenarios=None, objective=None, car=None, passenger=None,
-                       form="nonlinear"):
+def suspension_problem(*, variables: Sequence[str]
+                       | Mapping[str, tuple[float, ...] | DesignVariable] | None = None,
+                       with_seat: bool = False,
+                       seat_variables: Sequence[str] = ("k_seat", "b_seat"),
+                       travel_limit: float = 0.07, tyre_load_margin: float = 0.1,
+                       cushion_limit: float = 0.02,
+                       scenarios: Scenario | Sequence[Scenario] | None = None,
+                       objective: Objective | None = None, car: vehicle.HalfCar | None = None,
+                       passenger: PassengerModel | None = None,
+                       form: str = "nonlinear") -> DesignProblem:
     """The suspension (+ seat) :class:`DesignProblem`.
 
     Parameters
