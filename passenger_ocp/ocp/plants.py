@@ -23,9 +23,12 @@ e.g. by the tests' single-DOF seat).
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ridecore.model import NamedSizes
 from ridecore.response import TimeResponse
@@ -33,6 +36,12 @@ from ridecore.signals import unique_aliases
 
 from ..errors import InputShapeError, ParameterError, SignalError, SolverError
 from ..validity import assess
+
+if TYPE_CHECKING:
+    import vehicle
+
+    from ..model import PassengerModel
+    from .scenarios import Scenario
 
 __all__ = [
     "Plant",
@@ -85,23 +94,23 @@ class Plant(NamedSizes):
     floor_velocity_input = None
 
     # ---- names ---------------------------------------------------------------------------
-    def resolve_parameter(self, name):
+    def resolve_parameter(self, name: str) -> str:
         """Canonical parameter name (ParameterError lists the valid names)."""
         if name in self.p_names:
             return name
         raise ParameterError(f"unknown parameter {name!r} of {self.name}; valid names are: "
                              f"{', '.join(self.p_names)}")
 
-    def parameter_kind(self, name):
+    def parameter_kind(self, name: str) -> str:
         """'pos' (> 0), 'nonneg' (>= 0) or 'real' for parameter ``name``."""
         return "real"
 
     @property
-    def signal_names(self):
+    def signal_names(self) -> tuple[str, ...]:
         """Every signal usable in objectives and constraints."""
         raise NotImplementedError
 
-    def resolve_signal(self, name):
+    def resolve_signal(self, name: str) -> str:
         """Canonical signal name (SignalError lists the valid ones)."""
         if name in self.signal_names:
             return name
@@ -110,10 +119,10 @@ class Plant(NamedSizes):
 
     # ---- NLP side --------------------------------------------------------------------------
     @property
-    def ntheta(self):
+    def ntheta(self) -> int:
         return self.np
 
-    def theta_function(self):
+    def theta_function(self) -> ca.Function:
         """``theta(p, x_op, u_op) -> theta``: the per-design vector of the NLP's dynamics,
         given the parameters and the operating point of a scenario (its initial state and
         input; used by linearized plants). Default: ``theta = p``."""
@@ -122,19 +131,20 @@ class Plant(NamedSizes):
         uo = ca.SX.sym("u_op", self.nu)
         return ca.Function("theta", [p, xo, uo], [p], ["p", "x_op", "u_op"], ["theta"])
 
-    def rhs(self):
+    def rhs(self) -> ca.Function:
         """``rhs(x, u, theta) -> xdot`` used inside the NLP."""
         raise NotImplementedError
 
-    def signal_function(self, names):
+    def signal_function(self, names: Sequence[str]) -> ca.Function:
         """``signals(x, u, theta) -> y[len(names)]`` (NLP form) of the named signals."""
         raise NotImplementedError
 
-    def equilibrium_block(self, p0):
+    def equilibrium_block(self, p0: ArrayLike) -> EquilibriumBlock:
         """The :class:`EquilibriumBlock` around the design ``p0``."""
         raise NotImplementedError
 
-    def initial_state(self, x_eq, scenario):
+    def initial_state(self, x_eq: ArrayLike | ca.SX | ca.MX, scenario: Scenario
+                      ) -> np.ndarray | ca.SX | ca.MX:
         """Initial state of ``scenario`` (symbolic or numeric ``x_eq``): the equilibrium,
         moved into steady motion with the scenario's initial input where that applies."""
         return x_eq
@@ -143,27 +153,30 @@ class Plant(NamedSizes):
     #: The :class:`~passenger_ocp.model.PassengerModel` inside the plant (None: none).
     passenger = None
 
-    def passenger_signal(self, name):
+    def passenger_signal(self, name: str) -> str:
         """The plant's name of the passenger signal ``name`` (e.g. ``'L5S1_axial'``)."""
         raise ParameterError(f"{self.name} has no passenger")
 
-    def passenger_parts(self, p, x_eq, response):
+    def passenger_parts(self, p: ArrayLike, x_eq: ArrayLike, response: TimeResponse
+                        ) -> tuple[ArrayLike, ArrayLike, TimeResponse]:
         """The passenger's ``(parameters, equilibrium state, response)`` inside the plant's
         parameter vector ``p``, equilibrium ``x_eq`` and verified ``response``."""
         raise ParameterError(f"{self.name} has no passenger")
 
     # ---- numeric side (verification) ----------------------------------------------------
-    def equilibrium_state(self, p):
+    def equilibrium_state(self, p: ArrayLike) -> np.ndarray:
         """The exact static equilibrium state for the parameter vector ``p``."""
         raise NotImplementedError
 
-    def simulate(self, scenario, p, *, exact=True, t=None):
+    def simulate(self, scenario: Scenario, p: ArrayLike, *, exact: bool = True,
+                 t: ArrayLike | None = None) -> TimeResponse:
         """Simulate ``scenario`` for the parameter vector ``p`` (exact model, or the NLP's
         smooth one), sampled at ``t`` (default the scenario's samples); returns a result
         with ``.t``, ``.x`` and signals by name (``result[name]``)."""
         raise NotImplementedError
 
-    def signal_values(self, names, X, U, p):
+    def signal_values(self, names: Sequence[str], X: np.ndarray, U: np.ndarray,
+                      p: ArrayLike) -> np.ndarray:
         """Numeric values of the named signals at states ``X`` (n, nx) and inputs ``U``."""
         th = np.asarray(self.theta_function()(p, self.equilibrium_state(p),
                                               np.zeros(self.nu))).ravel() \
@@ -172,7 +185,7 @@ class Plant(NamedSizes):
         out = f.map(X.shape[0])(X.T, U.T, np.tile(th[:, None], (1, X.shape[0])))
         return np.asarray(out).T
 
-    def max_input_interval(self):
+    def max_input_interval(self) -> float:
         """Largest sensible integration substep (s) for fixed-step integrators."""
         return 2e-3
 
@@ -205,9 +218,12 @@ class OdePlant(Plant):
     name : str, optional, keyword-only
     """
 
-    def __init__(self, f, state_names, input_names, p_names, p_nominal, *, outputs=None,
-                 output_names=(), equilibrium=None, x_guess=None, parameter_kinds=None,
-                 name="ode_plant"):
+    def __init__(self, f: ca.Function, state_names: Sequence[str], input_names: Sequence[str],
+                 p_names: Sequence[str], p_nominal: ArrayLike, *,
+                 outputs: ca.Function | None = None, output_names: Sequence[str] = (),
+                 equilibrium: ca.Function | None = None, x_guess: ArrayLike | None = None,
+                 parameter_kinds: Mapping[str, str] | None = None,
+                 name: str = "ode_plant") -> None:
         if not isinstance(f, ca.Function):
             raise ParameterError(f"f must be a casadi.Function, got {type(f).__name__}")
         self.name = str(name)
@@ -234,20 +250,20 @@ class OdePlant(Plant):
         for k in self._kinds:
             self.resolve_parameter(k)
 
-    def parameter_kind(self, name):
+    def parameter_kind(self, name: str) -> str:
         return self._kinds.get(name, "real")
 
     @property
-    def signal_names(self):
+    def signal_names(self) -> tuple[str, ...]:
         return self.state_names + self.output_names
 
-    def rhs(self):
+    def rhs(self) -> ca.Function:
         x = ca.SX.sym("x", self.nx)
         u = ca.SX.sym("u", self.nu)
         th = ca.SX.sym("theta", self.np)
         return ca.Function("rhs", [x, u, th], [self._f(x, u, th)], ["x", "u", "theta"], ["xdot"])
 
-    def signal_function(self, names):
+    def signal_function(self, names: Sequence[str]) -> ca.Function:
         x = ca.SX.sym("x", self.nx)
         u = ca.SX.sym("u", self.nu)
         th = ca.SX.sym("theta", self.np)
@@ -261,7 +277,7 @@ class OdePlant(Plant):
                 ex.append(y[self.output_names.index(n)])
         return ca.Function("signals", [x, u, th], [ca.vertcat(*ex)], ["x", "u", "theta"], ["y"])
 
-    def equilibrium_block(self, p0):
+    def equilibrium_block(self, p0: ArrayLike) -> EquilibriumBlock:
         p = ca.SX.sym("p", self.np)
         if self._eqf is not None:
             w = ca.SX.sym("w", 0)
@@ -275,7 +291,7 @@ class OdePlant(Plant):
         fun = ca.Function("equilibrium", [w, p], [w, g], ["w", "p"], ["x_eq", "g"])
         return EquilibriumBlock(self.nx, w0, scale, fun, "f(x_eq, 0, p) = 0")
 
-    def equilibrium_state(self, p):
+    def equilibrium_state(self, p: ArrayLike) -> np.ndarray:
         p = np.asarray(p, dtype=float)
         if self._eqf is not None:
             return np.asarray(self._eqf(p)).ravel()
@@ -286,7 +302,8 @@ class OdePlant(Plant):
                            {"abstol": 1e-12})
         return np.asarray(rf(self._x_guess, p)).ravel()
 
-    def simulate(self, scenario, p, *, exact=True, t=None):
+    def simulate(self, scenario: Scenario, p: ArrayLike, *, exact: bool = True,
+                 t: ArrayLike | None = None) -> TimeResponse:
         p = np.asarray(p, dtype=float)
         t = scenario.t if t is None else np.asarray(t, dtype=float)
         x0 = np.asarray(self.initial_state(self.equilibrium_state(p), scenario),
@@ -395,7 +412,8 @@ class PassengerPlant(Plant):
     name = "passenger"
     floor_velocity_input = "heave_vel"
 
-    def __init__(self, model=None, *, form="nonlinear"):
+    def __init__(self, model: PassengerModel | None = None, *, form: str = "nonlinear"
+                 ) -> None:
         from ..model import PassengerModel
 
         if model is None:
@@ -418,7 +436,7 @@ class PassengerPlant(Plant):
         return f"PassengerPlant(form={self.form!r})"
 
     # ---- names ---------------------------------------------------------------------------
-    def parameter_kind(self, name):
+    def parameter_kind(self, name: str) -> str:
         from ..parameters import PassengerParameters
 
         kinds = {f.name: f.metadata.get("kind") for f in dataclasses.fields(PassengerParameters)
@@ -427,7 +445,7 @@ class PassengerPlant(Plant):
         return {"pos": "pos", "nonneg": "nonneg", "opt": "nonneg", "real": "real"}.get(k, "real")
 
     @property
-    def signal_names(self):
+    def signal_names(self) -> tuple[str, ...]:
         return self._signals
 
     # ---- NLP side --------------------------------------------------------------------------
@@ -442,13 +460,13 @@ class PassengerPlant(Plant):
         return self._lin
 
     @property
-    def ntheta(self):
+    def ntheta(self) -> int:
         if self.form == "nonlinear":
             return self.np
         _, _, _, A, B = self._linear_parts()
         return self.np + self.nx + self.nu + A.nnz() + B.nnz()
 
-    def theta_function(self):
+    def theta_function(self) -> ca.Function:
         if self.form == "nonlinear":
             return super().theta_function()
         x, u, p, A, B = self._linear_parts()
@@ -468,7 +486,7 @@ class PassengerPlant(Plant):
         Bn = th[k + A.nnz():k + A.nnz() + B.nnz()]
         return p, xo, uo, ca.SX(A.sparsity(), An), ca.SX(B.sparsity(), Bn)
 
-    def rhs(self):
+    def rhs(self) -> ca.Function:
         x = ca.SX.sym("x", self.nx)
         u = ca.SX.sym("u", self.nu)
         th = ca.SX.sym("theta", self.ntheta)
@@ -479,7 +497,7 @@ class PassengerPlant(Plant):
             xdot = ca.mtimes(A, x - xo) + ca.mtimes(B, u - uo)
         return ca.Function("rhs", [x, u, th], [xdot], ["x", "u", "theta"], ["xdot"])
 
-    def signal_function(self, names):
+    def signal_function(self, names: Sequence[str]) -> ca.Function:
         x = ca.SX.sym("x", self.nx)
         u = ca.SX.sym("u", self.nu)
         th = ca.SX.sym("theta", self.ntheta)
@@ -496,24 +514,26 @@ class PassengerPlant(Plant):
 
     # ---- the passenger ------------------------------------------------------------------------
     @property
-    def passenger(self):
+    def passenger(self) -> PassengerModel | None:
         """The passenger model (this plant is the passenger)."""
         return self.model
 
-    def passenger_signal(self, name):
+    def passenger_signal(self, name: str) -> str:
         return self.resolve_signal(name)
 
-    def passenger_parts(self, p, x_eq, response):
+    def passenger_parts(self, p: ArrayLike, x_eq: ArrayLike, response: TimeResponse
+                        ) -> tuple[ArrayLike, ArrayLike, TimeResponse]:
         return p, x_eq, response
 
     # ---- equilibrium -------------------------------------------------------------------------
-    def equilibrium_block(self, p0):
+    def equilibrium_block(self, p0: ArrayLike) -> EquilibriumBlock:
         """The model's :meth:`~passenger_ocp.PassengerModel.equilibrium_equations` at rest
         (the held set of the equilibrium of ``p0``) as NLP equations."""
         eqs = self.model.equilibrium_equations(np.asarray(p0, dtype=float))
         return EquilibriumBlock(eqs.nw, eqs.w0, eqs.w_scale, eqs.at_rest(), eqs.description)
 
-    def initial_state(self, x_eq, scenario):
+    def initial_state(self, x_eq: ArrayLike | ca.SX | ca.MX, scenario: Scenario
+                      ) -> np.ndarray | ca.SX | ca.MX:
         return x_eq + self._moving_offset(np.asarray(scenario.u[0], dtype=float))
 
     def _moving_offset(self, u0):
@@ -535,14 +555,15 @@ class PassengerPlant(Plant):
         d[vel] = delta[vel]
         return d
 
-    def max_input_interval(self):
+    def max_input_interval(self) -> float:
         return 2e-3
 
     # ---- numeric -------------------------------------------------------------------------------
-    def equilibrium_state(self, p):
+    def equilibrium_state(self, p: ArrayLike) -> np.ndarray:
         return self.model.equilibrium(p=np.asarray(p, dtype=float)).x
 
-    def simulate(self, scenario, p, *, exact=True, t=None):
+    def simulate(self, scenario: Scenario, p: ArrayLike, *, exact: bool = True,
+                 t: ArrayLike | None = None) -> TimeResponse:
         """CVODES (tolerances 1e-8/1e-10, step bounded by the scenario's sample spacing)
         on the exact (or smooth) dynamics from the design's equilibrium; a
         :class:`ridecore.TimeResponse` with the validity ``verdict`` (its reasons also in
@@ -591,7 +612,9 @@ class VehiclePassengerPlant(Plant):
 
     name = "vehicle+passenger"
 
-    def __init__(self, car=None, passenger=None, *, form="nonlinear"):
+    def __init__(self, car: vehicle.HalfCar | None = None,
+                 passenger: PassengerModel | None = None, *, form: str = "nonlinear"
+                 ) -> None:
         import vehicle as vm
 
         from ..coupling import CoupledModel
@@ -621,7 +644,7 @@ class VehiclePassengerPlant(Plant):
     def __repr__(self):
         return f"VehiclePassengerPlant(form={self.form!r})"
 
-    def resolve_parameter(self, name):
+    def resolve_parameter(self, name: str) -> str:
         if name in self.p_names:
             return name
         if name in self._palias:
@@ -630,7 +653,7 @@ class VehiclePassengerPlant(Plant):
                              f"{', '.join(self.p_names)} (unprefixed names are accepted when "
                              f"unique)")
 
-    def parameter_kind(self, name):
+    def parameter_kind(self, name: str) -> str:
         if name.startswith("passenger_"):
             return self.pp.parameter_kind(name[len("passenger_"):])
         import vehicle as vm
@@ -641,10 +664,10 @@ class VehiclePassengerPlant(Plant):
         return k if k in ("pos", "nonneg") else "real"
 
     @property
-    def signal_names(self):
+    def signal_names(self) -> tuple[str, ...]:
         return self._signals
 
-    def resolve_signal(self, name):
+    def resolve_signal(self, name: str) -> str:
         if name in self._signals:
             return name
         if name in self._alias:
@@ -654,10 +677,10 @@ class VehiclePassengerPlant(Plant):
                           f"unique)")
 
     @property
-    def ntheta(self):
+    def ntheta(self) -> int:
         return self.npv + self.pp.ntheta
 
-    def theta_function(self):
+    def theta_function(self) -> ca.Function:
         p = ca.SX.sym("p", self.np)
         xo = ca.SX.sym("x_op", self.nx)
         uo = ca.SX.sym("u_op", self.nu)
@@ -666,14 +689,14 @@ class VehiclePassengerPlant(Plant):
         return ca.Function("theta", [p, xo, uo], [ca.vertcat(p[:self.npv], thp)],
                            ["p", "x_op", "u_op"], ["theta"])
 
-    def rhs(self):
+    def rhs(self) -> ca.Function:
         x = ca.SX.sym("x", self.nx)
         u = ca.SX.sym("u", self.nu)
         th = ca.SX.sym("theta", self.ntheta)
         xdot = self.coupled.compose(x, u, th, self.pp.rhs(), smooth=True)
         return ca.Function("rhs", [x, u, th], [xdot], ["x", "u", "theta"], ["xdot"])
 
-    def signal_function(self, names):
+    def signal_function(self, names: Sequence[str]) -> ca.Function:
         x = ca.SX.sym("x", self.nx)
         u = ca.SX.sym("u", self.nu)
         th = ca.SX.sym("theta", self.ntheta)
@@ -702,17 +725,18 @@ class VehiclePassengerPlant(Plant):
         return ca.Function("signals", [x, u, th], [ca.vertcat(*ex)], ["x", "u", "theta"], ["y"])
 
     @property
-    def passenger(self):
+    def passenger(self) -> PassengerModel | None:
         """The passenger model driven by the car."""
         return self.pp.model
 
-    def passenger_signal(self, name):
+    def passenger_signal(self, name: str) -> str:
         return "passenger_" + self.pp.resolve_signal(name)
 
-    def passenger_parts(self, p, x_eq, response):
+    def passenger_parts(self, p: ArrayLike, x_eq: ArrayLike, response: TimeResponse
+                        ) -> tuple[ArrayLike, ArrayLike, TimeResponse]:
         return (np.asarray(p)[self.npv:], np.asarray(x_eq)[self.nxv:], response.select("passenger"))
 
-    def equilibrium_block(self, p0):
+    def equilibrium_block(self, p0: ArrayLike) -> EquilibriumBlock:
         bp = self.pp.equilibrium_block(np.asarray(p0, float)[self.npv:])
         w = ca.SX.sym("w", bp.nw)
         p = ca.SX.sym("p", self.np)
@@ -723,7 +747,8 @@ class VehiclePassengerPlant(Plant):
                                 "vehicle at rest (x = 0 on a level road); passenger: "
                                 + bp.description)
 
-    def initial_state(self, x_eq, scenario):
+    def initial_state(self, x_eq: ArrayLike | ca.SX | ca.MX, scenario: Scenario
+                      ) -> np.ndarray | ca.SX | ca.MX:
         """Equilibrium moving at the scenario's constant forward speed."""
         speed = _scenario_speed(scenario)
         xv0 = np.zeros(self.nxv)
@@ -734,11 +759,12 @@ class VehiclePassengerPlant(Plant):
         d[self.nxv:] = self.pp._moving_offset(up0)
         return x_eq + d
 
-    def equilibrium_state(self, p):
+    def equilibrium_state(self, p: ArrayLike) -> np.ndarray:
         p = np.asarray(p, dtype=float)
         return np.concatenate([np.zeros(self.nxv), self.pp.equilibrium_state(p[self.npv:])])
 
-    def simulate(self, scenario, p, *, exact=True, t=None):
+    def simulate(self, scenario: Scenario, p: ArrayLike, *, exact: bool = True,
+                 t: ArrayLike | None = None) -> TimeResponse:
         """The coupled model (:class:`~passenger_ocp.coupling.CoupledModel`, exact unless
         ``exact=False``) with CVODES (tolerances 1e-8/1e-10, step bounded by the
         scenario's sample spacing) on the scenario's road inputs, from the design's
@@ -827,7 +853,7 @@ class SignalFilter:
                                   f"have {self.function.size1_in(0)} states")
 
     @property
-    def nx(self):
+    def nx(self) -> int:
         """Number of filter states."""
         return len(self.state_names)
 
@@ -860,7 +886,7 @@ class AugmentedPlant(Plant):
         A source the plant does not have.
     """
 
-    def __init__(self, plant, filters):
+    def __init__(self, plant: Plant, filters: Sequence[SignalFilter]) -> None:
         if not isinstance(plant, Plant):
             raise ParameterError(f"plant must be a Plant, got {type(plant).__name__}")
         filters = tuple(filters)
@@ -892,27 +918,27 @@ class AugmentedPlant(Plant):
         return f"AugmentedPlant({self.base!r}, filters={list(self._fnames)})"
 
     # ---- names -------------------------------------------------------------------------
-    def resolve_parameter(self, name):
+    def resolve_parameter(self, name: str) -> str:
         return self.base.resolve_parameter(name)
 
-    def parameter_kind(self, name):
+    def parameter_kind(self, name: str) -> str:
         return self.base.parameter_kind(name)
 
     @property
-    def signal_names(self):
+    def signal_names(self) -> tuple[str, ...]:
         return tuple(self.base.signal_names) + self._fnames
 
-    def resolve_signal(self, name):
+    def resolve_signal(self, name: str) -> str:
         if name in self._fnames:
             return name
         return self.base.resolve_signal(name)
 
     # ---- NLP side ----------------------------------------------------------------------
     @property
-    def ntheta(self):
+    def ntheta(self) -> int:
         return self.base.ntheta
 
-    def theta_function(self):
+    def theta_function(self) -> ca.Function:
         p = ca.SX.sym("p", self.np)
         xo = ca.SX.sym("x_op", self.nx)
         uo = ca.SX.sym("u_op", self.nu)
@@ -939,7 +965,7 @@ class AugmentedPlant(Plant):
             k += f.nx
         return x[:self.nxb], parts
 
-    def rhs(self):
+    def rhs(self) -> ca.Function:
         x = ca.SX.sym("x", self.nx)
         u = ca.SX.sym("u", self.nu)
         th = ca.SX.sym("theta", self.ntheta)
@@ -950,7 +976,7 @@ class AugmentedPlant(Plant):
         return ca.Function("rhs", [x, u, th], [ca.vertcat(*xdot)], ["x", "u", "theta"],
                            ["xdot"])
 
-    def signal_function(self, names):
+    def signal_function(self, names: Sequence[str]) -> ca.Function:
         x = ca.SX.sym("x", self.nx)
         u = ca.SX.sym("u", self.nu)
         th = ca.SX.sym("theta", self.ntheta)
@@ -978,7 +1004,7 @@ class AugmentedPlant(Plant):
         v = drive(xb_eq, ca.DM.zeros(self.nu), th)
         return [f.steady(v[i]) for i, f in enumerate(self.filters)]
 
-    def equilibrium_block(self, p0):
+    def equilibrium_block(self, p0: ArrayLike) -> EquilibriumBlock:
         bb = self.base.equilibrium_block(p0)
         w = ca.SX.sym("w", bb.nw)
         p = ca.SX.sym("p", self.np)
@@ -989,7 +1015,8 @@ class AugmentedPlant(Plant):
                                 bb.description + f" (+ {len(self.filters)} signal filters "
                                 "at rest)")
 
-    def initial_state(self, x_eq, scenario):
+    def initial_state(self, x_eq: ArrayLike | ca.SX | ca.MX, scenario: Scenario
+                      ) -> np.ndarray | ca.SX | ca.MX:
         xb0 = self.base.initial_state(x_eq[:self.nxb], scenario)
         if isinstance(x_eq, (ca.MX, ca.SX, ca.DM)):
             return ca.vertcat(xb0, x_eq[self.nxb:])
@@ -998,24 +1025,26 @@ class AugmentedPlant(Plant):
 
     # ---- the passenger inside --------------------------------------------------------------
     @property
-    def passenger(self):
+    def passenger(self) -> PassengerModel | None:
         """The base plant's passenger (None: none)."""
         return self.base.passenger
 
-    def passenger_signal(self, name):
+    def passenger_signal(self, name: str) -> str:
         return self.base.passenger_signal(name)
 
-    def passenger_parts(self, p, x_eq, response):
+    def passenger_parts(self, p: ArrayLike, x_eq: ArrayLike, response: TimeResponse
+                        ) -> tuple[ArrayLike, ArrayLike, TimeResponse]:
         return self.base.passenger_parts(p, np.asarray(x_eq)[:self.nxb], response)
 
     # ---- numeric side ------------------------------------------------------------------------
-    def equilibrium_state(self, p):
+    def equilibrium_state(self, p: ArrayLike) -> np.ndarray:
         p = np.asarray(p, dtype=float)
         xb = np.asarray(self.base.equilibrium_state(p), dtype=float).ravel()
         xf = [np.asarray(v, dtype=float).ravel() for v in self._steady_states(ca.DM(xb), p)]
         return np.concatenate([xb] + xf)
 
-    def simulate(self, scenario, p, *, exact=True, t=None):
+    def simulate(self, scenario: Scenario, p: ArrayLike, *, exact: bool = True,
+                 t: ArrayLike | None = None) -> TimeResponse:
         res = self.base.simulate(scenario, p, exact=exact, t=t)
         tt = np.asarray(res.t, dtype=float)
         p = np.asarray(p, dtype=float)
@@ -1036,7 +1065,7 @@ class AugmentedPlant(Plant):
                             state_names=self.state_names, input_names=self.input_names,
                             output_names=(), name=res.name, p=p)
 
-    def max_input_interval(self):
+    def max_input_interval(self) -> float:
         return self.base.max_input_interval()
 
 
