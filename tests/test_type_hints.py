@@ -40,7 +40,8 @@ MODULES = (
     "passenger_ocp.ocp.auto", "passenger_ocp.ocp.progress", "passenger_ocp.ocp.profile",
     "passenger_ocp.ocp.objectives", "passenger_ocp.ocp.metrics", "passenger_ocp.ocp.seat",
     "passenger_ocp.ocp.suspension", "passenger_ocp.ocp.combined",
-    "passenger_ocp.ocp.plants",
+    "passenger_ocp.ocp.plants", "passenger_ocp.ocp.transcription", "passenger_ocp.ocp.shooting",
+    "passenger_ocp.ocp.frequency",
 )
 
 #: Modules (where the callables are defined) not annotated yet: skipped, listed explicitly

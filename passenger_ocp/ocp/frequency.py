@@ -20,9 +20,12 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputShapeError, ParameterError
 from .problem import DesignProblem
@@ -30,11 +33,17 @@ from .scenarios import RoadSpectrum
 from .transcription import (Transcription, TranscribedProblem, design_block,
                             evaluation_function, metric_rows)
 
+if TYPE_CHECKING:
+    from .options import IpoptOptions
+    from .scenarios import Scenario
+
 __all__ = ["random_road_scenario", "FrequencyDomain", "expected_values"]
 
 
-def random_road_scenario(road_class="B", *, speed=10.0, duration=30.0, seed=1, dt=2e-3,
-                         settle=3.0, band=(0.011, 2.83), weight=1.0, name=None):
+def random_road_scenario(road_class: str = "B", *, speed: float = 10.0,
+                         duration: float = 30.0, seed: int = 1, dt: float = 2e-3,
+                         settle: float = 3.0, band: tuple[float, float] = (0.011, 2.83),
+                         weight: float = 1.0, name: str | None = None) -> Scenario:
     """An ISO 8608 random-road scenario: its spectrum and one realization.
 
     Parameters
@@ -137,7 +146,7 @@ class FrequencyDomain(Transcription):
         if self.parallelization not in ("serial", "thread"):
             raise ParameterError("parallelization must be 'serial' or 'thread'")
 
-    def grid(self, spec):
+    def grid(self, spec: RoadSpectrum) -> tuple[np.ndarray, np.ndarray]:
         """Frequencies (Hz) and trapezoid weights (Hz) for a :class:`RoadSpectrum`."""
         lo, hi = spec.frequency_band()
         lo = max(lo, self.f_min) if self.f_min is not None else lo
@@ -149,16 +158,18 @@ class FrequencyDomain(Transcription):
         w[1:] += 0.5 * df
         return f, w
 
-    def build(self, problem):
-        """Transcribe ``problem``; returns a :class:`TranscribedProblem`."""
+    def build(self, problem: DesignProblem) -> FrequencyProblem:
+        """Transcribe ``problem``; returns a :class:`TranscribedProblem` (of expected
+        values, without time trajectories)."""
         return _build(problem, self)
 
-    def solver_options(self, options):
+    def solver_options(self, options: IpoptOptions) -> dict[str, Any]:
         opts = options.to_casadi()
         opts["ipopt.hessian_approximation"] = self.hessian_approximation
         return opts
 
-    def constraint_extremes(self, values, t, window):
+    def constraint_extremes(self, values: ArrayLike, t: ArrayLike,
+                            window: tuple[float, float] | None) -> tuple[float, float]:
         """Mean -+ ``sigma_factor`` standard deviations of the verified signal over the
         scenario's averaging window (what the frequency-domain bound constrains)."""
         y = np.asarray(values, dtype=float)
@@ -223,7 +234,9 @@ def _mean_squares(A, B, C, D, cols, freqs, weights, psd, tau, parallel):
     return ca.sum2(out)                                          # ny x 1
 
 
-def expected_values(problem, parameters=None, transcription=None):
+def expected_values(problem: DesignProblem, parameters: Mapping[str, float] | None = None,
+                    transcription: FrequencyDomain | None = None
+                    ) -> dict[str, dict[str, Any]]:
     """Stationary mean squares, expected objective and constraint sigmas of a design.
 
     Returns
@@ -350,14 +363,15 @@ class FrequencyProblem(TranscribedProblem):
     details_layout: list = dataclasses.field(default_factory=list)
     signal_names: tuple = ()
 
-    def trajectory(self, w, block_index):
+    def trajectory(self, w: ArrayLike, block_index: int) -> tuple[np.ndarray, np.ndarray]:
         raise ParameterError("a frequency-domain design has no optimizer trajectory; use "
                              "grid='verified'")
 
-    def sample(self, name, w, block_index, grid):
+    def sample(self, name: str, w: ArrayLike, block_index: int, grid: str
+               ) -> tuple[np.ndarray, np.ndarray]:
         return self.trajectory(w, block_index)
 
-    def details(self, w):
+    def details(self, w: ArrayLike) -> dict[str, dict[str, Any]]:
         """``{scenario: {'objective', 'terms', 'sigma', 'mean'}}`` at ``w``."""
         meta, all_names, sig_names = self.details_layout, self.signal_names, \
             self.objective_names

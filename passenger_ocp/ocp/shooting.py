@@ -24,14 +24,24 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import ParameterError, SolverError
 from ._checks import choice, flag, int_at_least
 from .transcription import (ScenarioBlock, ScenarioNLP, TimeDomainTranscription,
                             TranscribedProblem, design_block, input_expression)
+
+if TYPE_CHECKING:
+    from .options import IpoptOptions
+    from .plants import Plant
+    from .problem import DesignProblem
+    from .scenarios import Scenario
+    from .transcription import DesignBlock, ScenarioContext
 
 __all__ = ["SingleShooting", "ShootingProblem", "SensitivityCache", "AUTO_COMPILE_MIN_STATES"]
 
@@ -92,13 +102,13 @@ class ShootingProblem(TranscribedProblem):
 
     cache: object = None
 
-    def trajectory(self, w, block_index):
+    def trajectory(self, w: ArrayLike, block_index: int) -> tuple[np.ndarray, np.ndarray]:
         """``(times, X)``: the NLP's integration of design ``w`` on the output grid."""
         b = self.blocks[block_index]
         X = np.asarray(b.trajectory_fn(np.asarray(w, dtype=float)))
         return b.times, X.T
 
-    def extra_stats(self, backoff):
+    def extra_stats(self, backoff: Mapping[str, tuple[float, float]]) -> dict[str, Any]:
         """``{'single_shooting': SensitivityCache.stats()}``."""
         return {"single_shooting": self.cache.stats()} if self.cache is not None else {}
 
@@ -121,7 +131,7 @@ class SensitivityCache(ca.Callback):
     F, J : casadi.Function
     """
 
-    def __init__(self, name, F, J):
+    def __init__(self, name: str, F: ca.Function, J: ca.Function) -> None:
         ca.Callback.__init__(self)
         self.F, self.J = F, J
         self.nw, self.ny = int(F.size1_in(0)), int(F.size1_out(0))
@@ -133,31 +143,32 @@ class SensitivityCache(ca.Callback):
         self.construct(name, {})
 
     # casadi.Callback interface
-    def get_n_in(self):
+    def get_n_in(self) -> int:
         return 1
 
-    def get_n_out(self):
+    def get_n_out(self) -> int:
         return 1
 
-    def get_name_in(self, i):
+    def get_name_in(self, i: int) -> str:
         return "w"
 
-    def get_name_out(self, i):
+    def get_name_out(self, i: int) -> str:
         return "y"
 
-    def get_sparsity_in(self, i):
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
         return ca.Sparsity.dense(self.nw, 1)
 
-    def get_sparsity_out(self, i):
+    def get_sparsity_out(self, i: int) -> ca.Sparsity:
         return ca.Sparsity.dense(self.ny, 1)
 
-    def eval(self, arg):
+    def eval(self, arg: Sequence[ca.DM]) -> list[ca.DM]:
         return [self.value(arg[0])]
 
-    def has_jacobian(self):
+    def has_jacobian(self) -> bool:
         return True
 
-    def get_jacobian(self, name, inames, onames, opts):
+    def get_jacobian(self, name: str, inames: Sequence[str], onames: Sequence[str],
+                     opts: Mapping[str, Any]) -> ca.Callback:
         self._jac_cb = _CacheJacobian(name, self)
         return self._jac_cb
 
@@ -166,7 +177,7 @@ class SensitivityCache(ca.Callback):
     def _keyof(w):
         return np.asarray(w, dtype=float).ravel().tobytes()
 
-    def value(self, w):
+    def value(self, w: ArrayLike | ca.DM) -> ca.DM:
         """``y(w)`` (DM)."""
         key = self._keyof(w)
         if key == self._key:
@@ -187,7 +198,7 @@ class SensitivityCache(ca.Callback):
         self._key, self._y = key, y
         return y
 
-    def jacobian(self, w):
+    def jacobian(self, w: ArrayLike | ca.DM) -> ca.DM:
         """``dy/dw`` (DM, dense ny x nw)."""
         key = self._keyof(w)
         if key == self._jkey:
@@ -205,7 +216,7 @@ class SensitivityCache(ca.Callback):
         self._jkey, self._jy, self._jac = key, y, ca.densify(jac)
         return self._jac
 
-    def stats(self):
+    def stats(self) -> dict[str, float]:
         """Counts, wall times (``t_*``, s) and CPU times (``cpu_*``, s, all threads of the
         process) of the plain and the sensitivity integrations."""
         return {**{f"n_{k}": v for k, v in self.counts.items()},
@@ -330,7 +341,7 @@ class SingleShooting(TimeDomainTranscription):
     transcribed_class = ShootingProblem
     lift_averages = False
 
-    def compiles(self, plant):
+    def compiles(self, plant: Plant) -> bool:
         """Whether the NLP's functions are compiled for ``plant`` (see ``compiled``).
 
         Parameters
@@ -350,7 +361,7 @@ class SingleShooting(TimeDomainTranscription):
         return plant.nx >= AUTO_COMPILE_MIN_STATES and compiler() is not None
 
     # ---- the interface ------------------------------------------------------------------
-    def solver_options(self, options):
+    def solver_options(self, options: IpoptOptions) -> dict[str, Any]:
         opts = options.to_casadi()
         opts["ipopt.hessian_approximation"] = ("limited-memory"
                                                if self.hessian == "limited-memory"
@@ -359,7 +370,7 @@ class SingleShooting(TimeDomainTranscription):
                                             self.acceptable_iter)
         return opts
 
-    def make_design_block(self, problem):
+    def make_design_block(self, problem: DesignProblem) -> DesignBlock:
         db = design_block(problem)
         if self.equilibrium == "equations":
             return db
@@ -384,7 +395,7 @@ class SingleShooting(TimeDomainTranscription):
                                    lbw=db.lbw[:nd], ubw=db.ubw[:nd], w0=db.w0[:nd],
                                    x_eq=x_eq)
 
-    def output_times(self, scenario):
+    def output_times(self, scenario: Scenario) -> np.ndarray:
         """Times of the integrator's output grid of ``scenario`` (s), its start included."""
         t = np.asarray(scenario.t, dtype=float)
         if self.output_step is None:
@@ -392,7 +403,7 @@ class SingleShooting(TimeDomainTranscription):
         n = max(1, int(math.ceil(scenario.duration / self.output_step - 1e-9)))
         return np.linspace(t[0], t[-1], n + 1)
 
-    def integrator_options(self, scenario):
+    def integrator_options(self, scenario: Scenario) -> dict[str, Any]:
         """The CVODES options of the NLP's integration of ``scenario``."""
         hmax = self.max_step if self.max_step is not None \
             else MAX_STEP_SAMPLES * float(np.min(np.diff(scenario.t)))
@@ -403,7 +414,7 @@ class SingleShooting(TimeDomainTranscription):
             opts["max_step_size"] = hmax
         return opts
 
-    def scenario_nlp(self, ctx):
+    def scenario_nlp(self, ctx: ScenarioContext) -> ScenarioNLP:
         plant, sc = ctx.plant, ctx.scenario
         nx, nth = plant.nx, plant.ntheta
         expr = ctx.objective
@@ -453,7 +464,7 @@ class SingleShooting(TimeDomainTranscription):
         return ScenarioNLP(blk, ca.MX.sym(f"z_{sc.name}", 0), gc, lc, uc, qf[:, -1], cmax,
                            cmin, layout)
 
-    def build(self, problem):
+    def build(self, problem: DesignProblem) -> ShootingProblem:
         tp = super().build(problem)
         tic = time.perf_counter()
         w = tp.nlp["x"]

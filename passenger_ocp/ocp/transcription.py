@@ -24,14 +24,22 @@ import abc
 import dataclasses
 import math
 import time
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import ParameterError, SolverError
 from ._checks import choice, flag, int_at_least
 from .collocation import CollocationGrid, lagrange_basis, refinement_points, state_scaling
 from .problem import DesignProblem
+
+if TYPE_CHECKING:
+    from .options import IpoptOptions
+    from .result import ConstraintReports, DesignVerification
+    from .scenarios import Scenario
 
 __all__ = ["Transcription", "TranscribedProblem", "BoundRows", "OptimizerValues",
            "MultipleShooting", "Collocation", "design_block", "input_expression", "metric_rows"]
@@ -45,7 +53,7 @@ class Transcription(abc.ABC):
     """
 
     @abc.abstractmethod
-    def build(self, problem):
+    def build(self, problem: DesignProblem) -> TranscribedProblem:
         """Transcribe ``problem``; returns a :class:`TranscribedProblem`.
 
         Raises
@@ -54,12 +62,13 @@ class Transcription(abc.ABC):
             A problem this transcription cannot transcribe.
         """
 
-    def solver_options(self, options):
+    def solver_options(self, options: IpoptOptions) -> dict[str, Any]:
         """The ``nlpsol`` options of IPOPT for this transcription: ``options.to_casadi()``
         plus what the method needs (e.g. a Hessian approximation)."""
         return options.to_casadi()
 
-    def constraint_extremes(self, values, t, window):
+    def constraint_extremes(self, values: ArrayLike, t: ArrayLike,
+                            window: tuple[float, float] | None) -> tuple[float, float]:
         """The verification rule: ``(low, high)`` of a verified constraint signal
         ``values`` sampled at ``t`` (s), to be compared with the constraint's bounds.
         Default: the extremes of the whole run (``window`` is not used)."""
@@ -224,40 +233,40 @@ class TranscribedProblem:
     what = "design"
 
     @property
-    def scenario_names(self):
+    def scenario_names(self) -> tuple[str, ...]:
         """Names of the scenarios, in the NLP's order."""
         return tuple(sc.name for sc in self.problem.scenarios)
 
     @property
-    def scenario_weights(self):
+    def scenario_weights(self) -> np.ndarray:
         """Weights of the scenarios in the objective."""
         return np.array([sc.weight for sc in self.problem.scenarios], dtype=float)
 
     # ---- reading the NLP back ----------------------------------------------------------
-    def design_values(self, w):
+    def design_values(self, w: ArrayLike) -> dict[str, float]:
         """``{name: value}`` of the design variables in the NLP vector ``w``."""
         p = np.asarray(self.parameter_fn(w)).ravel()
         pl = self.problem.plant
         return {v.name: float(p[pl.p_names.index(v.name)]) for v in self.problem.variables}
 
-    def decode(self, w):
+    def decode(self, w: ArrayLike) -> Any:
         """The design in ``w`` (what :meth:`verify` simulates): the design-variable values."""
         return self.design_values(w)
 
     @property
-    def initial_design(self):
+    def initial_design(self) -> dict[str, float]:
         """The design the NLP starts from."""
         return {v.name: v.initial for v in self.problem.variables}
 
-    def parameters(self, design):
+    def parameters(self, design: Mapping[str, float]) -> dict[str, float]:
         """``{name: value}`` of the design variables of ``design``."""
         return dict(design)
 
-    def profile(self, w):
+    def profile(self, w: ArrayLike) -> dict[str, np.ndarray] | None:
         """A trajectory-design's profile in ``w`` (None for parameter designs)."""
         return None
 
-    def evaluate(self, w):
+    def evaluate(self, w: ArrayLike) -> OptimizerValues:
         """The NLP's values at ``w``: an :class:`OptimizerValues`."""
         out = self.eval_fn(w=w)
         pb = self.problem
@@ -270,13 +279,14 @@ class TranscribedProblem:
                                np.asarray(out["parts"]).T,
                                np.asarray(out["p"]).ravel(), np.asarray(out["x_eq"]).ravel(), ext)
 
-    def describe_iterate(self, w):
+    def describe_iterate(self, w: ArrayLike) -> tuple[str, dict[str, Any]]:
         """``(text, last_iterate)`` of a (failed) solver iterate ``w``."""
         params = self.design_values(w)
         return (", ".join(f"{k}={v:.6g}" for k, v in params.items()),
                 {"parameters": params, "w": np.asarray(w)})
 
-    def equilibrium_report(self, w, values, design):
+    def equilibrium_report(self, w: ArrayLike, values: OptimizerValues, design: Any
+                           ) -> dict[str, Any]:
         """``{'description', 'mismatch'}``: the optimizer's equilibrium ``values.x_eq``
         against the plant's exact one of ``design``."""
         pb = self.problem
@@ -284,30 +294,32 @@ class TranscribedProblem:
         return {"description": self.equilibrium_description,
                 "mismatch": float(np.max(np.abs(x_exact - values.x_eq)))}
 
-    def extra_stats(self, backoff):
+    def extra_stats(self, backoff: Mapping[str, tuple[float, float]]) -> dict[str, Any]:
         """Transcription-specific entries of ``DesignResult.stats`` (none)."""
         return {}
 
     # ---- verification (the problem simulates, the transcription's rule compares) ----
-    def verify(self, design, which):
+    def verify(self, design: Any, which: str) -> DesignVerification:
         """Exact re-simulation of ``design`` (``which`` = 'initial' / 'optimal'): a
         :class:`~passenger_ocp.ocp.result.DesignVerification`."""
         return self.problem.verify(design, label=which)
 
-    def constraint_reports(self, initial, optimal, values):
+    def constraint_reports(self, initial: DesignVerification, optimal: DesignVerification,
+                           values: OptimizerValues) -> ConstraintReports:
         """The :class:`~passenger_ocp.ocp.result.ConstraintReports` of a verified optimum."""
         return self.problem.constraint_reports(initial, optimal, values,
                                                self.transcription.constraint_extremes)
 
     # ---- trajectories -------------------------------------------------------------------
-    def trajectory(self, w, block_index):
+    def trajectory(self, w: ArrayLike, block_index: int) -> tuple[np.ndarray, np.ndarray]:
         """``(times, X)`` of scenario ``block_index`` in ``w`` (states at the grid points)."""
         b = self.blocks[block_index]
         Z = np.asarray(w[b.offset:b.offset + b.n_var]).reshape(-1, b.S.size).T
         X = b.x_ref[:, None] + b.S[:, None] * Z
         return b.times, X.T
 
-    def sample(self, name, w, block_index, grid):
+    def sample(self, name: str, w: ArrayLike, block_index: int, grid: str
+               ) -> tuple[np.ndarray, np.ndarray]:
         """``(t, values)`` of plant signal ``name`` in ``w`` on ``grid`` ('integrator': every
         state point; 'control': the nodes)."""
         pb = self.problem
@@ -365,7 +377,7 @@ class DesignBlock:
     xeq0: np.ndarray
 
 
-def design_block(pb):
+def design_block(pb: DesignProblem) -> DesignBlock:
     """The :class:`DesignBlock` of the design problem ``pb``."""
     plant = pb.nlp_plant
     p0 = pb.initial_parameters()
@@ -408,7 +420,9 @@ def path_bounds(constraints, sigvals, c_eq, npts):
     return g, lb, ub, layout
 
 
-def metric_rows(pb, sc, parts, g_list, lbg, ubg, backoff_rows):
+def metric_rows(pb: DesignProblem, sc: Scenario, parts: ca.MX | ca.SX, g_list: list,
+                lbg: list[float], ubg: list[float],
+                backoff_rows: dict[tuple[str, str], BoundRows]) -> None:
     """Append the rows of ``pb``'s metric constraints in scenario ``sc`` (one per
     constraint: its metric's value among the objective's ``parts``, scaled by the
     bound) to ``g_list``/``lbg``/``ubg`` and their :class:`BoundRows` to
@@ -422,7 +436,7 @@ def metric_rows(pb, sc, parts, g_list, lbg, ubg, backoff_rows):
         ubg.append(np.inf if c.upper is None else c.upper / scl)
 
 
-def input_expression(sc, t):
+def input_expression(sc: Scenario, t: ca.MX | ca.SX | float) -> ca.MX | ca.SX | ca.DM:
     """The scenario's input at (symbolic) time ``t``, interpolated as in ``input_at``."""
     kind = "bspline" if sc.hold == "spline" else "linear"
     return ca.interpolant(f"u_{sc.name}", kind, [sc.t], sc.u.ravel())(t)
@@ -545,15 +559,15 @@ class TimeDomainTranscription(Transcription):
     lift_averages = True
 
     @abc.abstractmethod
-    def scenario_nlp(self, ctx):
+    def scenario_nlp(self, ctx: ScenarioContext) -> ScenarioNLP:
         """Transcribe one scenario (a :class:`ScenarioContext`): a :class:`ScenarioNLP`."""
 
-    def make_design_block(self, problem):
+    def make_design_block(self, problem: DesignProblem) -> DesignBlock:
         """The :class:`DesignBlock` (design and equilibrium variables) the NLP starts
         from; default :func:`design_block`."""
         return design_block(problem)
 
-    def build(self, problem):
+    def build(self, problem: DesignProblem) -> TranscribedProblem:
         if not isinstance(problem, DesignProblem):
             raise ParameterError(f"{type(self).__name__} transcribes a DesignProblem, got "
                                  f"{type(problem).__name__}")
@@ -732,7 +746,7 @@ class MultipleShooting(TimeDomainTranscription):
         choice("integrator", self.integrator, ("rk4", "cvodes"))
         choice("parallelization", self.parallelization, ("serial", "thread"))
 
-    def solver_options(self, options):
+    def solver_options(self, options: IpoptOptions) -> dict[str, Any]:
         opts = options.to_casadi()
         if self.integrator == "cvodes":
             opts["ipopt.hessian_approximation"] = "limited-memory"
@@ -742,7 +756,7 @@ class MultipleShooting(TimeDomainTranscription):
         return F.map(N, self.parallelization, 2) if self.parallelization == "thread" \
             else F.map(N)
 
-    def scenario_nlp(self, ctx):
+    def scenario_nlp(self, ctx: ScenarioContext) -> ScenarioNLP:
         plant, sc = ctx.plant, ctx.scenario
         N = self.intervals
         T = sc.duration
@@ -971,12 +985,12 @@ class Collocation(TimeDomainTranscription):
         choice("scheme", self.scheme, ("radau", "legendre"))
         choice("parallelization", self.parallelization, ("serial", "thread"))
 
-    def grid(self, scenario):
+    def grid(self, scenario: Scenario) -> CollocationGrid:
         """The :class:`~passenger_ocp.ocp.collocation.CollocationGrid` of ``scenario``."""
         return CollocationGrid.uniform(scenario.t[0], scenario.duration, self.intervals,
                                        degree=self.degree, scheme=self.scheme)
 
-    def scenario_nlp(self, ctx):
+    def scenario_nlp(self, ctx: ScenarioContext) -> ScenarioNLP:
         plant, sc = ctx.plant, ctx.scenario
         grid = self.grid(sc)
         N, d = grid.n_elements, grid.degree
