@@ -41,7 +41,8 @@ MODULES = (
     "passenger_ocp.ocp.objectives", "passenger_ocp.ocp.metrics", "passenger_ocp.ocp.seat",
     "passenger_ocp.ocp.suspension", "passenger_ocp.ocp.combined",
     "passenger_ocp.ocp.plants", "passenger_ocp.ocp.transcription", "passenger_ocp.ocp.shooting",
-    "passenger_ocp.ocp.frequency",
+    "passenger_ocp.ocp.frequency", "passenger_ocp.ocp.speed", "passenger_ocp.ocp.result",
+    "passenger_ocp.ocp.problem", "passenger_ocp.ocp.solve",
 )
 
 #: Modules (where the callables are defined) not annotated yet: skipped, listed explicitly

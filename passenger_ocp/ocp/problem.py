@@ -14,9 +14,11 @@ import dataclasses
 import functools
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputShapeError, ParameterError, SignalError
 from ._checks import real
@@ -24,6 +26,12 @@ from .objectives import ComfortObjective, Objective, WeightedSum
 from .plants import AugmentedPlant, Plant
 from .result import ConstraintReport, ConstraintReports, DesignVerification, ScenarioVerification
 from .scenarios import Scenario
+
+if TYPE_CHECKING:
+    import casadi as ca
+
+    from .result import DesignResult
+    from .transcription import OptimizerValues
 
 __all__ = ["DesignVariable", "PathConstraint", "MetricConstraint", "DesignProblem"]
 
@@ -84,21 +92,21 @@ class DesignVariable:
         object.__setattr__(self, "initial", init)
 
     @property
-    def is_log(self):
+    def is_log(self) -> bool:
         """True when the optimizer works on ``log(value)``."""
         return self.scale == "log" or (self.scale == "auto" and self.lower > 0)
 
-    def to_scaled(self, value):
+    def to_scaled(self, value: float) -> float:
         """Parameter value -> optimizer variable."""
         if self.is_log:
             return math.log(value)
         return value / max(abs(self.lower), abs(self.upper))
 
-    def scaled_bounds(self):
+    def scaled_bounds(self) -> tuple[float, float]:
         """Bounds of the optimizer variable."""
         return self.to_scaled(self.lower), self.to_scaled(self.upper)
 
-    def from_scaled(self, s):
+    def from_scaled(self, s: float | ca.SX | ca.MX) -> float | ca.SX | ca.MX:
         """Optimizer variable -> parameter value (numeric or CasADi)."""
         if self.is_log:
             import casadi as ca
@@ -246,7 +254,7 @@ class MetricConstraint:
             object.__setattr__(self, "name", f"{self.metric.name}_limit")
 
     @property
-    def scale(self):
+    def scale(self) -> float:
         """Scale of the NLP row (the largest bound's magnitude, or 1)."""
         return max(abs(b) for b in (self.lower, self.upper) if b is not None) or 1.0
 
@@ -376,7 +384,7 @@ class DesignProblem:
         object.__setattr__(self, "constraints", cons)
 
     @functools.cached_property
-    def nlp_plant(self):
+    def nlp_plant(self) -> Plant:
         """The plant the transcriptions transcribe: :attr:`plant` itself, or an
         :class:`~passenger_ocp.ocp.plants.AugmentedPlant` with the signal filters that the
         objective declares (:meth:`Objective.signal_filters`, e.g. the ISO weightings of
@@ -386,7 +394,7 @@ class DesignProblem:
         return AugmentedPlant(self.plant, filters) if filters else self.plant
 
     @functools.cached_property
-    def nlp_objective(self):
+    def nlp_objective(self) -> Objective:
         """What the transcriptions and the verification evaluate: :attr:`objective`, plus
         every metric constraint's metric as a zero-weight term (same value; the
         constrained metrics become named parts of the result)."""
@@ -397,7 +405,7 @@ class DesignProblem:
         return WeightedSum(base + tuple((0.0, c.metric) for c in self.metric_constraints))
 
     @functools.cached_property
-    def metric_constraint_parts(self):
+    def metric_constraint_parts(self) -> list[tuple[MetricConstraint, int]]:
         """``[(MetricConstraint, index of its part among the objective's parts)]``."""
         if not self.metric_constraints:
             return []
@@ -405,18 +413,18 @@ class DesignProblem:
         return [(c, n + i) for i, c in enumerate(self.metric_constraints)]
 
     @property
-    def variable_names(self):
+    def variable_names(self) -> tuple[str, ...]:
         """Names of the design variables (the plant's canonical names)."""
         return tuple(v.name for v in self.variables)
 
-    def initial_parameters(self):
+    def initial_parameters(self) -> np.ndarray:
         """The plant's parameter vector with the design variables at their initial values."""
         p = np.array(self.plant.p_nominal, dtype=float)
         for v in self.variables:
             p[self.plant.p_names.index(v.name)] = v.initial
         return p
 
-    def parameters_with(self, values):
+    def parameters_with(self, values: Mapping[str, float] | ArrayLike) -> np.ndarray:
         """The plant's parameter vector with the design variables set from ``values``
         (mapping name -> value or a sequence in the order of :attr:`variables`)."""
         p = self.initial_parameters()
@@ -432,13 +440,15 @@ class DesignProblem:
         return p
 
     # ---- verification ----------------------------------------------------------------------
-    def verify(self, design=None, *, exact=True, label=""):
+    def verify(self, design: Mapping[str, float] | ArrayLike | None = None, *,
+               exact: bool = True, label: str = "") -> DesignVerification:
         """Exact simulation of a design on every scenario.
 
         Parameters
         ----------
-        design : mapping, optional
-            Design-variable values (default the initial design).
+        design : mapping or sequence, optional
+            Design-variable values, by name or in the order of :attr:`variables`
+            (default the initial design).
         exact : bool, keyword-only
             Exact plant model (default) or the NLP's smooth one.
         label : str, keyword-only
@@ -465,7 +475,10 @@ class DesignProblem:
             total += sc.weight * ov.value
         return DesignVerification(runs, design=values, total=total, label=label)
 
-    def constraint_reports(self, initial, optimal, optimizer, rule):
+    def constraint_reports(self, initial: DesignVerification, optimal: DesignVerification,
+                           optimizer: OptimizerValues,
+                           rule: Callable[[np.ndarray, np.ndarray, tuple[float, float] | None],
+                                          tuple[float, float]]) -> ConstraintReports:
         """Every path constraint in every scenario, optimizer against verification.
 
         Parameters
@@ -526,16 +539,16 @@ class DesignProblem:
                     float(margin), bool(margin >= -tol), tol))
         return ConstraintReports(reports)
 
-    def equilibrium_signal(self, signal, x_eq, p):
+    def equilibrium_signal(self, signal: str, x_eq: ArrayLike, p: ArrayLike) -> float:
         """The value of plant signal ``signal`` in the equilibrium ``x_eq`` of design ``p``."""
         plant = self.plant
         return float(plant.signal_values([signal], np.asarray(x_eq)[None, :],
                                          np.zeros((1, plant.nu)), p)[0, 0])
 
-    def summary_lines(self, result):
+    def summary_lines(self, result: DesignResult) -> list[str]:
         """Problem-specific lines of ``result.summary()`` (none)."""
         return []
 
-    def result_dict(self, result):
+    def result_dict(self, result: DesignResult) -> dict[str, Any]:
         """Problem-specific entries of ``result.to_dict()`` (none)."""
         return {}

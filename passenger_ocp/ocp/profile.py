@@ -31,6 +31,8 @@ from ._checks import number
 from .result import ScenarioVerification
 
 if TYPE_CHECKING:
+    from ridecore.response import TimeResponse      # noqa: F401 - the inherited fields
+
     from .speed import SpeedProblem
 
 __all__ = ["ProfileVerification", "simulate_profile", "constant_speed_drive"]

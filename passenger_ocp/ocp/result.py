@@ -21,11 +21,19 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Iterator, Mapping
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import ParameterError, SignalError
+
+if TYPE_CHECKING:
+    from ridecore.response import TimeResponse
+
+    from .problem import DesignProblem
+    from .speed import SpeedProblem
+    from .transcription import Transcription
 
 __all__ = ["DesignResult", "DesignVerification", "ScenarioVerification", "ConstraintReport",
            "ConstraintReports", "GRIDS"]
@@ -83,12 +91,12 @@ class ConstraintReport:
                            f"{', '.join(self.__dataclass_fields__)}")
         return getattr(self, key)
 
-    def get(self, key, default=None):
+    def get(self, key: str, default: Any = None) -> Any:
         """The field ``key``, or ``default`` if there is no such field."""
         return getattr(self, key) if key in self.__dataclass_fields__ else default
 
     @property
-    def key(self):
+    def key(self) -> str:
         """``'scenario/name'``."""
         return f"{self.scenario}/{self.name}"
 
@@ -97,23 +105,23 @@ class ConstraintReports(tuple):
     """The constraint reports of a result: a tuple of :class:`ConstraintReport`, also
     indexed by ``'scenario/name'`` or, when unique, by the constraint's name."""
 
-    def __new__(cls, reports=()):
+    def __new__(cls, reports: Iterable[ConstraintReport] = ()) -> ConstraintReports:
         return super().__new__(cls, tuple(reports))
 
-    def keys(self):
+    def keys(self) -> list[str]:
         """``'scenario/name'`` of every report."""
         return [r.key for r in self]
 
-    def values(self):
+    def values(self) -> tuple[ConstraintReport, ...]:
         """The reports."""
         return tuple(self)
 
-    def items(self):
+    def items(self) -> list[tuple[str, ConstraintReport]]:
         """``(key, report)`` pairs."""
         return [(r.key, r) for r in self]
 
     @property
-    def satisfied(self):
+    def satisfied(self) -> bool:
         """Every constraint holds in the verification."""
         return all(r.satisfied for r in self)
 
@@ -159,7 +167,7 @@ class ScenarioVerification:
     scenario: str
     objective: float
     breakdown: dict
-    result: object
+    result: TimeResponse
     x_eq: np.ndarray
     warnings: list
     wall_time: float
@@ -182,23 +190,24 @@ class DesignVerification(Mapping):
     label : str
     """
 
-    def __init__(self, runs, *, design=None, total=float("nan"), label=""):
+    def __init__(self, runs: Mapping[str, ScenarioVerification], *, design: Any = None,
+                 total: float = float("nan"), label: str = "") -> None:
         self._runs = dict(runs)
         self.design = design
         self.total = float(total)
         self.label = label
 
-    def __getitem__(self, scenario):
+    def __getitem__(self, scenario: str) -> ScenarioVerification:
         try:
             return self._runs[scenario]
         except KeyError:
             raise SignalError(f"unknown scenario {scenario!r}; scenarios: "
                               f"{', '.join(self._runs)}") from None
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[str]:
         return iter(self._runs)
 
-    def __len__(self):
+    def __len__(self) -> int:
         return len(self._runs)
 
     def __getattr__(self, name):
@@ -290,8 +299,8 @@ class DesignResult:
     equilibrium: dict
     sizes: dict
     stats: dict
-    transcription: object
-    problem: object
+    transcription: Transcription
+    problem: DesignProblem | SpeedProblem
     backoff: dict
     terms: dict = dataclasses.field(default_factory=dict)
     references: dict = dataclasses.field(default_factory=dict)
@@ -301,12 +310,12 @@ class DesignResult:
 
     # ---- values ------------------------------------------------------------------------
     @property
-    def improvement(self):
+    def improvement(self) -> float:
         """Relative reduction of the verified objective, ``1 - optimal / initial``."""
         o = self.objective
         return 1.0 - o["optimal_verified"] / o["initial_verified"]
 
-    def term(self, name):
+    def term(self, name: str) -> dict[str, float]:
         """``{'optimizer', 'verified', 'initial_optimizer', 'initial_verified'}`` of the
         objective component ``name`` (see :attr:`terms`)."""
         if name not in self.terms:
@@ -315,24 +324,24 @@ class DesignResult:
         return _term_view(self.terms[name])
 
     @property
-    def index(self):
+    def index(self) -> dict[str, float]:
         """The comfort-index component: :meth:`term` ``('index')`` (J)."""
         return self.term("index")
 
     @property
-    def travel_time(self):
+    def travel_time(self) -> dict[str, float]:
         """The travel-time component of a speed profile: :meth:`term` ``('travel_time')``
         (s)."""
         return self.term("travel_time")
 
     @property
-    def constant_speed(self):
+    def constant_speed(self) -> DesignVerification | None:
         """The verified constant-speed drive of the same travel time (speed profiles with
         ``compare=True``), else None."""
         return self.references.get("constant")
 
     @property
-    def max_rotation_deg(self):
+    def max_rotation_deg(self) -> float:
         """Largest passenger segment rotation (deg) in the verified optimum (speed
         profiles)."""
         return self.verification["optimal"].max_rotation_deg
@@ -348,7 +357,8 @@ class DesignResult:
     def _designs(self):
         return ("optimal", "initial") + tuple(self.references)
 
-    def sample(self, signal, *, grid="verified", design="optimal", scenario=None):
+    def sample(self, signal: str, *, grid: str = "verified", design: str = "optimal",
+               scenario: str | None = None) -> tuple[np.ndarray, np.ndarray]:
         """A signal's history ``(t, values)`` on a grid.
 
         Parameters
@@ -394,7 +404,8 @@ class DesignResult:
             raise ParameterError(f"grid={grid!r} is available for design='optimal' only")
         return self._tp.sample(signal, self._w, k, grid)
 
-    def signal(self, name, *, design="optimal", scenario=None, source="verified"):
+    def signal(self, name: str, *, design: str = "optimal", scenario: str | None = None,
+               source: str = "verified") -> tuple[np.ndarray, np.ndarray]:
         """A signal's history ``(t, values)``: :meth:`sample` with ``grid='verified'``
         (``source='verified'``) or ``grid='integrator'`` (``source='optimizer'``)."""
         if source not in ("verified", "optimizer"):
@@ -405,7 +416,7 @@ class DesignResult:
                            design=design, scenario=scenario)
 
     # ---- reports --------------------------------------------------------------------------
-    def summary(self):
+    def summary(self) -> str:
         """A human-readable multi-line report."""
         o = self.objective
         rounds = len(self.stats.get("rounds", ())) - 1
@@ -446,7 +457,7 @@ class DesignResult:
             lines.append(f"  back-off {k}: lower +{lo:.3g}, upper -{up:.3g}")
         return "\n".join(lines)
 
-    def to_dict(self):
+    def to_dict(self) -> dict[str, Any]:
         """JSON-able summary (no time histories)."""
         out = {
             "success": self.success, "status": self.status, "iterations": self.iterations,

@@ -20,9 +20,12 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable, Iterable, Mapping
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import ParameterError, SolverError
 from ..threads import thread_limit
@@ -33,6 +36,12 @@ from .progress import (CallbackProgress, IterationCallback, Observers, Progress,
 from .auto import choose_transcription
 from .result import ConstraintReports, DesignResult, DesignVerification
 from .transcription import Collocation, Transcription
+
+if TYPE_CHECKING:
+    from .problem import DesignProblem
+    from .result import ConstraintReport, ScenarioVerification
+    from .speed import SpeedProblem
+    from .transcription import BoundRows, OptimizerValues, TranscribedProblem
 
 __all__ = ["solve", "evaluate_design", "SolverSetup", "BackOff", "RoundOutcome",
            "backoff_loop", "assemble", "WARM_START_OPTIONS", "warm_solver"]
@@ -47,7 +56,8 @@ WARM_START_OPTIONS = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-
                       "ipopt.warm_start_mult_bound_push": 1e-9}
 
 
-def warm_solver(solver, name, nlp, opts):
+def warm_solver(solver: ca.Function, name: str, nlp: Mapping[str, ca.MX],
+                opts: Mapping[str, Any]) -> ca.Function:
     """A second IPOPT instance on ``nlp`` with the options ``opts`` plus
     :data:`WARM_START_OPTIONS`, reusing the derivative functions (``grad_f``, ``jac_g``,
     exact ``hess_lag``) that ``solver`` generated instead of generating them again."""
@@ -108,14 +118,14 @@ class RoundOutcome:
     stats: dict
     status: str
     iterations: int
-    values: object = None
-    design: object = None
+    values: OptimizerValues | None = None
+    design: Any = None
     verified: DesignVerification | None = None
     reports: ConstraintReports = ConstraintReports()
     shifts: dict = dataclasses.field(default_factory=dict)
 
     @property
-    def feasible(self):
+    def feasible(self) -> bool:
         """Every constraint holds in the verification."""
         return self.reports.satisfied
 
@@ -139,7 +149,8 @@ class SolverSetup:
         Wall time spent inside IPOPT, function evaluations included (s).
     """
 
-    def __init__(self, tp, opts, observers=None):
+    def __init__(self, tp: TranscribedProblem, opts: Mapping[str, Any],
+                 observers: Observers | None = None) -> None:
         self.tp = tp
         self.observers = observers
         self.opts = dict(opts)
@@ -166,7 +177,9 @@ class SolverSetup:
         self.setup_time += time.perf_counter() - tic
         return solver, cb
 
-    def run(self, round_, x0, bounds, start=None):
+    def run(self, round_: int, x0: ArrayLike,
+            bounds: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+            start: RoundOutcome | None = None) -> tuple[dict[str, ca.DM], dict[str, Any], str, int]:
         """One IPOPT run from ``x0`` with ``bounds = (lbw, ubw, lbg, ubg)``: cold, or warm
         from the solution and multipliers of the :class:`RoundOutcome` ``start``.
 
@@ -215,11 +228,11 @@ class BackOff:
         ``{(scenario, constraint): BoundRows}`` (:attr:`TranscribedProblem.backoff_rows`).
     """
 
-    def __init__(self, rows):
+    def __init__(self, rows: Mapping[tuple[str, str], BoundRows]) -> None:
         self.rows = dict(rows)
         self.shifts = {}
 
-    def update(self, reports):
+    def update(self, reports: Iterable[ConstraintReport]) -> list[str]:
         """Move the bounds for verified ``reports``; returns the reasons (empty: no change)."""
         reasons = []
         for r in reports:
@@ -249,7 +262,8 @@ class BackOff:
                 reasons.append(f"{why}: NLP bound {new:.3g} inside")
         return reasons
 
-    def bounds(self, tp):
+    def bounds(self, tp: TranscribedProblem
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(lbw, ubw, lbg, ubg)`` of ``tp`` with the shifts applied."""
         lbw, ubw, lbg, ubg = tp.lbw.copy(), tp.ubw.copy(), tp.lbg.copy(), tp.ubg.copy()
         for (key, side), sh in self.shifts.items():
@@ -262,12 +276,13 @@ class BackOff:
             arr[br.rows] = (value - br.offset) / br.scale
         return lbw, ubw, lbg, ubg
 
-    def summary(self):
+    def summary(self) -> dict[str, tuple[float, float]]:
         """``{'scenario/constraint': (lower shift, upper shift)}`` of the current shifts."""
         return self.summarize(self.shifts)
 
     @staticmethod
-    def summarize(shifts):
+    def summarize(shifts: Mapping[tuple[tuple[str, str], str], float]
+                  ) -> dict[str, tuple[float, float]]:
         """``{'scenario/constraint': (lower shift, upper shift)}`` of ``shifts``."""
         out = {}
         for ((scen, name), side), sh in shifts.items():
@@ -277,7 +292,9 @@ class BackOff:
         return out
 
 
-def backoff_loop(tp, setup, *, verify=True, backoff_rounds=3, warm=True, observers=None):
+def backoff_loop(tp: TranscribedProblem, setup: SolverSetup, *, verify: bool = True,
+                 backoff_rounds: int = 3, warm: bool = True, observers: Observers | None = None
+                 ) -> tuple[RoundOutcome, list[dict[str, Any]], DesignVerification | None, float]:
     """Solve ``tp`` with the solvers of ``setup``, verify, back off, repeat.
 
     Returns ``(final, rounds, initial, verify_time)``: the returned round (the best
@@ -360,7 +377,9 @@ def _valid(run):
     return verdict is None or bool(verdict.valid)
 
 
-def assemble(tp, final, rounds, initial, *, verify, timings):
+def assemble(tp: TranscribedProblem, final: RoundOutcome, rounds: list[dict[str, Any]],
+             initial: DesignVerification | None, *, verify: bool,
+             timings: dict[str, float]) -> DesignResult:
     """The :class:`DesignResult` of a solved and verified transcribed problem."""
     pb = tp.problem
     nan = float("nan")
@@ -418,8 +437,11 @@ def _observers(progress, callback, t_start):
     return Observers(obs, t_start) if obs else None
 
 
-def solve(problem, transcription=None, options=None, *, callback=None, progress=None,
-          verify=True, backoff_rounds=3, warm_backoff=True):
+def solve(problem: DesignProblem | SpeedProblem, transcription: Transcription | str | None = None,
+          options: IpoptOptions | None = None, *,
+          callback: Callable[[int, float], Any] | None = None, progress: Progress | None = None,
+          verify: bool = True, backoff_rounds: int = 3, warm_backoff: bool = True
+          ) -> DesignResult:
     """Solve a design problem (or a speed-profile problem) and verify the optimum.
 
     Parameters
@@ -496,7 +518,8 @@ def solve(problem, transcription=None, options=None, *, callback=None, progress=
     return result
 
 
-def evaluate_design(problem, parameters=None, *, exact=True):
+def evaluate_design(problem: DesignProblem, parameters: Mapping[str, float] | None = None, *,
+                    exact: bool = True) -> tuple[float, dict[str, ScenarioVerification]]:
     """Exact simulation of a design on every scenario of ``problem``.
 
     Parameters

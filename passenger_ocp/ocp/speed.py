@@ -36,9 +36,12 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import ParameterError, SignalError
 from ._checks import choice, int_at_least, number, pair
@@ -50,6 +53,13 @@ from .profile import (ROAD, ProfileVerification, constant_speed_drive, coupled_m
 from .result import ConstraintReport, ConstraintReports, DesignVerification
 from .solve import solve
 from .transcription import BoundRows, OptimizerValues, TranscribedProblem, Transcription
+
+if TYPE_CHECKING:
+    import vehicle
+
+    from .options import IpoptOptions
+    from .progress import Progress
+    from .result import DesignResult
 
 __all__ = [
     "SpeedProblem",
@@ -68,7 +78,9 @@ _OBSTACLES = ("CosineBump", "CircularHump", "Table", "Pothole")
 _LABELS = {"initial": "initial guess", "optimal": "optimized profile"}
 
 
-def default_speed_road(*, heights=(0.06, 0.06, 0.06), starts=(25.0, 55.0, 85.0), length=3.7):
+def default_speed_road(*, heights: Sequence[float] = (0.06, 0.06, 0.06),
+                       starts: Sequence[float] = (25.0, 55.0, 85.0),
+                       length: float = 3.7) -> vehicle.RoadProfile:
     """The default road of :class:`SpeedProblem`: round-top humps
     (:class:`vehicle.CircularHump`, chord ``length`` m) of the given ``heights`` (m)
     starting at ``starts`` (m).
@@ -220,11 +232,11 @@ class SpeedProblem:
             object.__setattr__(self, k, v)
 
     @property
-    def wheelbase(self):
+    def wheelbase(self) -> float:
         """``a + b`` of the car (m)."""
         return float(self.car.a + self.car.b)
 
-    def obstacles(self):
+    def obstacles(self) -> list[tuple[float, float]]:
         """Extents ``(start, end)`` (m) of the road's closed-form obstacles."""
         import vehicle
 
@@ -238,24 +250,27 @@ class SpeedProblem:
                 out.append((0.0, self.length))        # sampled / random: everywhere
         return out
 
-    def objective_value(self, index, travel_time):
+    def objective_value(self, index: float, travel_time: float) -> float:
         """``index + time_weight * travel_time`` (J)."""
         return float(index) + self.time_weight * float(travel_time)
 
     @property
-    def objective_label(self):
+    def objective_label(self) -> str:
         """The label of :attr:`objective`'s value among the cost's parts (``'index'``)."""
         return self.cost.labels()[0]
 
     # ---- verification (used by solve through the transcribed problem) ---------------------
-    def verify(self, design, *, label=""):
+    def verify(self, design: Mapping[str, ArrayLike], *, label: str = ""
+               ) -> DesignVerification:
         """Exact drive of the acceleration knots ``design = {'t': ..., 'a': ...}``: a
         :class:`DesignVerification` of the single scenario ``'road'``."""
         run = simulate_profile(self, design["t"], design["a"], dt=self.verify_dt,
                                label=_LABELS.get(label, label))
         return DesignVerification({ROAD: run}, design=design, total=run.objective, label=label)
 
-    def constraint_reports(self, initial, optimal, optimizer, rule):
+    def constraint_reports(self, initial: DesignVerification, optimal: DesignVerification,
+                           optimizer: OptimizerValues, rule: Callable[..., tuple[float, float]]
+                           ) -> ConstraintReports:
         """Speed, acceleration and jerk bounds and the entry and exit speeds of the verified
         drives (:class:`ConstraintReports`, scenario ``'road'``)."""
         vlo, vhi = self.speed_bounds
@@ -284,7 +299,7 @@ class SpeedProblem:
                                         hi0, float(margin), bool(margin >= -tol), tol))
         return ConstraintReports(out)
 
-    def summary_lines(self, result):
+    def summary_lines(self, result: DesignResult) -> list[str]:
         """The speed-specific lines of ``result.summary()``."""
         lines = [f"NLP: {result.sizes['variables']} variables, {result.sizes['elements']} "
                  "elements"]
@@ -305,7 +320,7 @@ class SpeedProblem:
             lines.append(f"  largest segment rotation (verified): {ver.max_rotation_deg:.1f} deg")
         return lines
 
-    def result_dict(self, result):
+    def result_dict(self, result: DesignResult) -> dict[str, Any]:
         """The speed-specific entries of ``result.to_dict()``."""
         cs = result.constant_speed
         return {
@@ -392,7 +407,7 @@ class SpaceCollocation(Transcription):
         int_at_least("degree", self.degree, 1)
         choice("scheme", self.scheme, ("radau", "legendre"))
         choice("parallelization", self.parallelization, ("serial", "thread"))
-    def grid(self, problem):
+    def grid(self, problem: SpeedProblem) -> CollocationGrid:
         """The :class:`~passenger_ocp.ocp.collocation.CollocationGrid` of distances (m) for
         ``problem``: element boundaries at every obstacle edge under both axles."""
         L, wb = problem.length, problem.wheelbase
@@ -417,7 +432,7 @@ class SpaceCollocation(Transcription):
             edges += list(np.linspace(s0, s1, n + 1)[1:])
         return CollocationGrid(np.array(edges), self.degree, self.scheme)
 
-    def build(self, problem):
+    def build(self, problem: SpeedProblem) -> SpaceProblem:
         """Transcribe ``problem``; returns a :class:`SpaceProblem`.
 
         Raises
@@ -461,18 +476,18 @@ class SpaceProblem(TranscribedProblem):
     what = "speed profile"
 
     @property
-    def scenario_names(self):
+    def scenario_names(self) -> tuple[str, ...]:
         return (ROAD,)
 
     @property
-    def scenario_weights(self):
+    def scenario_weights(self) -> np.ndarray:
         return np.ones(1)
 
     @property
-    def nx(self):
+    def nx(self) -> int:
         return int(self.S.size)
 
-    def unpack(self, w):
+    def unpack(self, w: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(s, X, jerk)`` with ``X`` (n_points, nx) in physical units."""
         w = np.asarray(w, dtype=float).ravel()
         npts = self.grid.points.size
@@ -481,28 +496,28 @@ class SpaceProblem(TranscribedProblem):
         X = self.x_ref[None, :] + self.S[None, :] * Z
         return self.grid.points, X, w[n:]
 
-    def profile(self, w):
+    def profile(self, w: ArrayLike) -> dict[str, np.ndarray]:
         s, X, jerk = self.unpack(w)
         nc = self.grid.node_columns
         return {"s": s, "t": X[:, self.i_t], "v": X[:, self.i_v], "a": X[:, self.i_a],
                 "s_nodes": s[nc], "t_nodes": X[nc, self.i_t], "v_nodes": X[nc, self.i_v],
                 "a_nodes": X[nc, self.i_a], "jerk": jerk}
 
-    def decode(self, w):
+    def decode(self, w: ArrayLike) -> dict[str, np.ndarray]:
         """The acceleration knots ``{'t', 'a'}`` of the profile in ``w`` (piecewise linear
         through the node values: exact for the piecewise-constant jerk)."""
         p = self.profile(w)
         return {"t": p["t_nodes"], "a": p["a_nodes"]}
 
     @property
-    def initial_design(self):
+    def initial_design(self) -> dict[str, np.ndarray]:
         t, a = self.guess_profile
         return {"t": t, "a": a}
 
-    def parameters(self, design):
+    def parameters(self, design: Mapping[str, Any]) -> dict[str, float]:
         return {}
 
-    def evaluate(self, w):
+    def evaluate(self, w: ArrayLike) -> OptimizerValues:
         out = self.eval_fn(w=w)
         p = self.profile(w)
         v, a, jerk = p["v"], p["a"], p["jerk"]
@@ -515,18 +530,20 @@ class SpaceProblem(TranscribedProblem):
         return OptimizerValues(J, np.array([J]), np.asarray(out["parts"]).T, np.zeros(0),
                                self.x_ref, ext)
 
-    def describe_iterate(self, w):
+    def describe_iterate(self, w: ArrayLike) -> tuple[str, dict[str, Any]]:
         p = self.profile(w)
         return (f"travel time {p['t'][-1]:.4g} s, speed {np.min(p['v']):.4g} .. "
                 f"{np.max(p['v']):.4g} m/s", {"profile": p, "w": np.asarray(w)})
 
-    def equilibrium_report(self, w, values, design):
+    def equilibrium_report(self, w: ArrayLike, values: OptimizerValues, design: Any
+                           ) -> dict[str, Any]:
         return {"description": self.equilibrium_description, "mismatch": float("nan")}
 
-    def extra_stats(self, backoff):
+    def extra_stats(self, backoff: Mapping[str, tuple[float, float]]) -> dict[str, Any]:
         return {"speed_backoff": list(backoff.get(f"{ROAD}/speed", (0.0, 0.0)))}
 
-    def sample(self, name, w, block_index, grid):
+    def sample(self, name: str, w: ArrayLike, block_index: int, grid: str
+               ) -> tuple[np.ndarray, np.ndarray]:
         """The NLP's states (half-car without ``distance``, passenger, ``t``, ``accel``)
         against its time ``t(s)``; ``grid='control'``: at the element boundaries."""
         _, X, _ = self.unpack(w)
@@ -723,8 +740,12 @@ def _guess_profile(pb):
     return t[keep], np.array(aa)[keep]
 
 
-def plan_speed(problem=None, transcription=None, options=None, *, callback=None, progress=None,
-               verify=True, compare=True, verify_dt=None, backoff_rounds=2):
+def plan_speed(problem: SpeedProblem | None = None,
+               transcription: SpaceCollocation | None = None,
+               options: IpoptOptions | None = None, *,
+               callback: Callable[[int, float], Any] | None = None,
+               progress: Progress | None = None, verify: bool = True, compare: bool = True,
+               verify_dt: float | None = None, backoff_rounds: int = 2) -> DesignResult:
     """Plan the speed profile of a :class:`SpeedProblem`: :func:`~passenger_ocp.ocp.solve`
     with the speed defaults, plus the constant-speed reference drive.
 

@@ -254,11 +254,11 @@ class TranscribedProblem:
         return self.design_values(w)
 
     @property
-    def initial_design(self) -> dict[str, float]:
+    def initial_design(self) -> dict[str, Any]:
         """The design the NLP starts from."""
         return {v.name: v.initial for v in self.problem.variables}
 
-    def parameters(self, design: Mapping[str, float]) -> dict[str, float]:
+    def parameters(self, design: Mapping[str, Any]) -> dict[str, float]:
         """``{name: value}`` of the design variables of ``design``."""
         return dict(design)
 
