@@ -135,3 +135,25 @@ def test_mpc_errors(wplant):
     with pytest.raises(ParameterError, match="sampled"):
         from passenger_ocp.control import closed_loop
         closed_loop(wplant, K)
+
+
+def test_move_blocking_holds_the_input_over_each_block(wplant):
+    """Blocks of one stage reproduce the unblocked MPC (the discrete LQR); longer blocks
+    hold the input constant over each block."""
+    K1 = mpc(wplant, performance=PERF, control_weight=100.0, solver="daqp",
+             move_blocks=[1] * 100)
+    Kd, _, _ = control.dlqr(K1.step.Ad, K1.step.Bd, K1.step.Q, K1.step.R, K1.step.N)
+    xr = 1e-4 * np.random.default_rng(2).standard_normal(K1.step.Ad.shape[0])
+    u1, _ = K1.step.solve(xr)
+    np.testing.assert_allclose(u1[0], -Kd @ xr, rtol=1e-7, atol=1e-7 * np.max(np.abs(Kd @ xr)))
+    blocks = [1, 1, 2, 4, 8, 16, 68]
+    Kb = mpc(wplant, performance=PERF, control_weight=100.0, solver="qpoases",
+             move_blocks=blocks)
+    ub, _ = Kb.step.solve(xr)
+    edges = np.cumsum([0] + blocks)
+    for a, b in zip(edges[:-1], edges[1:]):
+        np.testing.assert_array_equal(ub[a:b], np.broadcast_to(ub[a], (b - a, 3)))
+    with pytest.raises(ParameterError, match="summing to the 100 stages"):
+        mpc(wplant, performance=PERF, solver="daqp", move_blocks=[1, 2])
+    with pytest.raises(ParameterError, match="needs formulation='condensed'"):
+        mpc(wplant, performance=PERF, solver="hpipm", move_blocks=[100])

@@ -20,9 +20,11 @@
    or ``stroke_limits``, predicted by the reduced model) at stages ``1 ... N``.
 4. **QP.** The sparse (multiple-shooting) QP over the horizon, variables
    ``[x_0, u_0, x_1, u_1, ..., x_N]``, stage constraints interleaved with the dynamics,
-   solved by a CasADi conic plugin: ``hpipm`` (default; its Riccati recursion exploits the
-   horizon structure), or any other with ``solver=`` (``osqp``, ``qpoases``, ``daqp``,
-   ``proxqp``, ``qrqp``; the same QP).
+   solved by ``hpipm`` (its Riccati recursion exploits the horizon structure), or the
+   condensed QP (states eliminated through the horizon's recursion, ``N nu`` variables),
+   optionally with move blocking (the input held constant over blocks of stages), solved by
+   ``daqp`` (the default: the most robust and fastest measured here, see
+   ``docs/control.md``), ``qpoases``, ``osqp``, ``proxqp`` or ``qrqp``.
 
 The controller measures, like the LQR, the plant's minimal coordinates ``z_<i>`` and the
 unweighted signals that drive its own copies of the ISO filters, here discretized with a
@@ -142,6 +144,7 @@ class MPCLaw:
             g[k] for k in ("Ad", "Bd", "Q", "R", "N", "P", "K"))
         self.sample_time, self.horizon, self.solver = g["Ts"], g["horizon"], g["solver"]
         self.formulation = g["formulation"]
+        self.move_blocks = g["move_blocks"]
         self.projection, self._nz = g["projection"], g["nz"]
         self._fA, self._fB = g["filt_A"], g["filt_B"]
         self.force_limits = dict(zip(g["controls"], g["umax"]))
@@ -155,10 +158,10 @@ class MPCLaw:
         opts = {"error_on_fail": False}
         if self.solver == "hpipm":
             opts.update(structure)
-            opts["hpipm"] = {"mode": "speed", "iter_max": 100}
+            opts["hpipm"] = {"mode": "balance", "iter_max": 200}
         elif self.solver == "osqp":
             opts["osqp"] = {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 100000,
-                            "polish": True, "verbose": False}
+                            "polish": False, "verbose": False}
         elif self.solver == "qpoases":
             opts["printLevel"] = "none"
         elif self.solver == "qrqp":
@@ -254,11 +257,25 @@ class MPCLaw:
         Am = np.vstack(rowsG) if ng else np.zeros((0, Nh * nu))
         self._E = np.vstack(rowsE) if ng else np.zeros((0, nx))
         self._smax_all = np.tile(smax, Nh)
+        # move blocking: U = Mb Ub, one value per block of stages
+        blocks = self.move_blocks or [1] * Nh
+        Mb = np.zeros((Nh * nu, len(blocks) * nu))
+        k = 0
+        for b, length in enumerate(blocks):
+            for _ in range(length):
+                Mb[k * nu:(k + 1) * nu, b * nu:(b + 1) * nu] = np.eye(nu)
+                k += 1
+        self._Mb = Mb
+        H = Mb.T @ H @ Mb
+        H = 0.5 * (H + H.T)
+        self._F = Mb.T @ self._F
+        Am = Am @ Mb
         Hdm = ca.DM(H)
-        Adm = ca.sparsify(ca.DM(Am)) if ng else ca.DM(0, Nh * nu)
+        Adm = ca.sparsify(ca.DM(Am)) if ng else ca.DM(0, Mb.shape[1])
         self._qp = ca.conic("mpc_qp", self.solver, {"h": Hdm.sparsity(), "a": Adm.sparsity()},
                             self._solver_options(solver_options, {}))
-        self._lbx, self._ubx = np.tile(-umax, Nh), np.tile(umax, Nh)
+        self._lbx = np.tile(-umax, len(blocks))
+        self._ubx = np.tile(umax, len(blocks))
         self._args = {"h": Hdm, "a": Adm, "lbx": ca.DM(self._lbx), "ubx": ca.DM(self._ubx)}
 
     def solve(self, xr):
@@ -295,17 +312,18 @@ class MPCLaw:
         self.timing["total_s"] += wall
         self.timing["solver_s"] += _solver_time(st)
         if not st.get("success", False):
-            raise SolverError(f"the MPC QP ({self.solver}) failed: "
-                              f"{st.get('return_status', st.get('unified_return_status'))};"
-                              f" the force limits {self.force_limits} N cannot hold the "
-                              f"stroke limits {self.stroke_limits} m from this state",
+            raise SolverError(f"the MPC QP ({self.solver}) failed (status "
+                              f"{st.get('return_status', st.get('unified_return_status'))}):"
+                              f" infeasible, i.e. the force limits {self.force_limits} N "
+                              f"cannot hold the stroke limits {self.stroke_limits} m from "
+                              f"this state, or the solver did not converge",
                               status=str(st.get("return_status")), stats=dict(st))
         v = np.asarray(sol["x"]).ravel()
         if self.formulation == "sparse":
             u = np.array([v[k * (nx + nu) + nx:k * (nx + nu) + nx + nu]
                           for k in range(self.horizon)])
         else:
-            u = v.reshape(self.horizon, nu)
+            u = (self._Mb @ v).reshape(self.horizon, nu)
         return u, st
 
     def __call__(self, xk, m):
@@ -329,9 +347,9 @@ def _solver_time(st):
 def mpc(plant, *, performance: Mapping, control_weight: float = 1.0,
         control_scales: Mapping | None = None, sample_time: float = 0.02,
         horizon: float = 2.0, order: int | None = None, force_limits: Mapping | None = None,
-        stroke_limits: Mapping | None = None, solver: str = "hpipm",
-        formulation: str | None = None, solver_options: Mapping | None = None
-        ) -> Controller:
+        stroke_limits: Mapping | None = None, solver: str = "daqp",
+        formulation: str | None = None, move_blocks=None,
+        solver_options: Mapping | None = None) -> Controller:
     """Linear MPC with force and stroke constraints on a weighted control plant.
 
     Parameters
@@ -356,8 +374,17 @@ def mpc(plant, *, performance: Mapping, control_weight: float = 1.0,
         ``{control: s}`` (m), default each actuator's ``max_stroke``; ``None`` as a value
         drops a control's stroke constraint.
     solver : str, keyword-only
-        CasADi conic plugin (``hpipm`` default, ``osqp``, ``qpoases``, ``daqp``,
-        ``proxqp``, ``qrqp``).
+        CasADi conic plugin: ``daqp`` (default; dense active set on the condensed QP),
+        ``hpipm`` (interior point on the sparse QP), ``qpoases``, ``osqp``, ``proxqp``,
+        ``qrqp``.
+    formulation : str, optional, keyword-only
+        ``'sparse'`` (states and inputs as variables, the stage structure; hpipm's) or
+        ``'condensed'`` (states eliminated, ``N nu`` dense variables); default sparse for
+        hpipm, condensed otherwise.
+    move_blocks : sequence of int, optional, keyword-only
+        Condensed only: stages per block of constant input, summing to ``N`` (e.g.
+        ``[1, 1, 2, 4, 8, 16, 68]``): fewer QP variables, at the price of optimality (the
+        equivalence with the discrete LQR holds only without blocking). Default: none.
     solver_options : mapping, optional, keyword-only
         Extra options of the plugin.
 
@@ -400,6 +427,18 @@ def mpc(plant, *, performance: Mapping, control_weight: float = 1.0,
                              f"{formulation!r}")
     if solver == "hpipm" and formulation != "sparse":
         raise ParameterError("hpipm solves the sparse (stage-wise) QP: formulation='sparse'")
+    blocks = None
+    if move_blocks is not None:
+        blocks = [int(b) for b in move_blocks] if all(
+            isinstance(b, (int, np.integer)) and not isinstance(b, bool) and b >= 1
+            for b in move_blocks) else None
+        if blocks is None or sum(blocks) != Nh:
+            raise ParameterError(f"move_blocks must be positive integers (stages per block) "
+                                 f"summing to the {Nh} stages of the horizon, got "
+                                 f"{move_blocks!r}")
+        if formulation != "condensed":
+            raise ParameterError("move_blocks needs formulation='condensed' (a solver other "
+                                 "than hpipm)")
     if not ca.has_conic(solver):
         raise ParameterError(f"the CasADi conic plugin {solver!r} is not available in "
                              f"this CasADi build")
@@ -510,7 +549,8 @@ def mpc(plant, *, performance: Mapping, control_weight: float = 1.0,
     law = MPCLaw(dict(Ad=Ad, Bd=Bd, Q=Qd, R=Rd, N=Nd, P=P, K=K, Ct=Ct, Dt=Dt, umax=umax,
                       smax=smax, projection=Wt, nz=nz, filt_A=Afd, filt_B=Bfd, Ts=Ts,
                       horizon=Nh, solver=solver, solver_options=solver_options,
-                      formulation=formulation, controls=controls, travel=travel))
+                      formulation=formulation, controls=controls, travel=travel,
+                      move_blocks=blocks))
     KW = K @ Wt
     meas = [f"z_{i}" for i in range(nz)] + sig
     ksys = control.ss(Afd, _with_z_columns(Bfd, nz), -KW[:, nz:],
