@@ -35,14 +35,19 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-import control  # noqa: E402
+import control
 
-import vehicle  # noqa: E402
-from passenger_ocp import PassengerModel  # noqa: E402
-from passenger_ocp.comfort.iso2631 import rms, weight_signal  # noqa: E402
-from passenger_ocp.control import (Controller, control_plant, lqr, mpc,  # noqa: E402
-                                   simulate_closed_loop)
-from passenger_ocp.coupling import CoupledModel  # noqa: E402
+import vehicle
+from passenger_ocp import PassengerModel
+from passenger_ocp.comfort.iso2631 import rms, weight_signal
+from passenger_ocp.control import (
+    Controller,
+    control_plant,
+    lqr,
+    mpc,
+    simulate_closed_loop,
+)
+from passenger_ocp.coupling import CoupledModel
 
 OUTS = ["passenger_seat_acc_z", "body_acc_z", "body_acc_pitch", "wheel_acc_f", "wheel_acc_r",
         "susp_travel_f", "susp_travel_r", "passenger_cushion_q", "tyre_load_dyn_f",

@@ -27,23 +27,30 @@ passive, LQR and MPC runs; seat force and travel against the limits) and the C s
 import json
 
 import _common as C
-
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import control
+import matplotlib.pyplot as plt
+import numpy as np
 
-import control  # noqa: E402
-import numpy as np  # noqa: E402
-
-import vehicle  # noqa: E402
-from passenger_ocp import PassengerModel  # noqa: E402
-from passenger_ocp.comfort.iso2631 import rms, weight_signal  # noqa: E402
-from passenger_ocp.compiled import CompilerUnavailableError  # noqa: E402
-from passenger_ocp.control import (closed_loop, compile_harness, control_plant,  # noqa: E402
-                                   export_c, h2_norm, lqr, mpc, run_harness,
-                                   simulate_closed_loop, skyhook)
-from passenger_ocp.coupling import CoupledModel  # noqa: E402
+import vehicle
+from passenger_ocp import PassengerModel
+from passenger_ocp.comfort.iso2631 import rms, weight_signal
+from passenger_ocp.compiled import CompilerUnavailableError
+from passenger_ocp.control import (
+    closed_loop,
+    compile_harness,
+    control_plant,
+    export_c,
+    h2_norm,
+    lqr,
+    mpc,
+    run_harness,
+    simulate_closed_loop,
+    skyhook,
+)
+from passenger_ocp.coupling import CoupledModel
 
 SPEED = 20.0
 PERF = {"passenger_seat_acc_z_w": 0.1, "passenger_cushion_q": 0.005}

@@ -9,8 +9,13 @@ import pytest
 from passenger_ocp import PassengerModel
 from passenger_ocp.compiled import CompilerUnavailableError, compiler
 from passenger_ocp.control import codegen, control_plant, lqr, skyhook
-from passenger_ocp.control.codegen import (compile_harness, controller_function, export_c,
-                                           model_functions, run_harness)
+from passenger_ocp.control.codegen import (
+    compile_harness,
+    controller_function,
+    export_c,
+    model_functions,
+    run_harness,
+)
 from passenger_ocp.errors import InputShapeError, ParameterError, SolverError
 
 needs_cc = pytest.mark.skipif(compiler() is None, reason="no C compiler")

@@ -9,8 +9,13 @@ import pytest
 
 import vehicle
 from passenger_ocp import PassengerModel
-from passenger_ocp.control import (balancing_projection, control_plant, export_c, mpc,
-                                   simulate_closed_loop)
+from passenger_ocp.control import (
+    balancing_projection,
+    control_plant,
+    export_c,
+    mpc,
+    simulate_closed_loop,
+)
 from passenger_ocp.coupling import CoupledModel
 from passenger_ocp.errors import ParameterError, SignalError, SolverError
 

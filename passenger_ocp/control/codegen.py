@@ -47,8 +47,14 @@ from ridecore.model import finite_number
 from ..compiled import CompilerUnavailableError, compiler
 from ..errors import InputShapeError, ParameterError, SolverError
 
-__all__ = ["CExport", "controller_function", "model_functions", "export_c",
-           "compile_harness", "run_harness"]
+__all__ = [
+    "CExport",
+    "compile_harness",
+    "controller_function",
+    "export_c",
+    "model_functions",
+    "run_harness",
+]
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
@@ -395,7 +401,7 @@ def run_harness(executable, function: str, inputs) -> np.ndarray:
     """
     text = "\n".join(f"{v:.17g}" for a in inputs for v in np.asarray(a, dtype=float).ravel())
     r = subprocess.run([str(executable), function], input=text + "\n", capture_output=True,
-                       text=True)
+                       text=True, check=False)
     if r.returncode != 0:
         raise SolverError(f"the harness {executable} failed for {function!r} (exit "
                           f"{r.returncode}): {r.stderr.strip()}", status=str(r.returncode))

@@ -50,7 +50,7 @@ from ridecore.model import finite_number
 from ..errors import ParameterError, SignalError, SolverError
 from .controller import Controller, _check_controls
 
-__all__ = ["MPCLaw", "mpc", "balancing_projection"]
+__all__ = ["MPCLaw", "balancing_projection", "mpc"]
 
 _SOLVERS = ("hpipm", "osqp", "qpoases", "daqp", "proxqp", "qrqp")
 
@@ -170,7 +170,7 @@ class MPCLaw:
         return opts
 
     def _build(self, Ct, Dt, umax, smax, solver_options):
-        Ad, Bd, Nh = self.Ad, self.Bd, self.horizon
+        Ad, Bd = self.Ad, self.Bd
         nx, nu, ng = Ad.shape[0], Bd.shape[1], Ct.shape[0]
         self._nx, self._nu, self._ng = nx, nu, ng
         self._scale = 1.0 / max(np.max(np.abs(self.R)), 1e-300)   # cost of order one
