@@ -11,7 +11,7 @@ from scipy.optimize import minimize_scalar
 from passenger_ocp.errors import ParameterError
 from passenger_ocp.ocp import (DesignProblem, IpoptOptions, PathConstraint, QuadraticObjective,
                                SingleShooting, seat_problem)
-from passenger_ocp.ocp.pareto import (METRICS, Metric, MetricTranscription, ParetoFront,
+from passenger_ocp.ocp.pareto import (FRONT_METRICS, Metric, MetricTranscription, ParetoFront,
                                       ParetoPoint, metric, metric_value, pareto_front)
 
 from test_ocp_framework import sdof_plant, sine_scenario
@@ -93,7 +93,7 @@ def test_front_tables_and_files(front, tmp_path):
 
 
 def test_metrics_and_bad_input(sdof):
-    assert metric("index") is METRICS["index"] and metric(REL) is REL
+    assert metric("index") is FRONT_METRICS["index"] and metric(REL) is REL
     assert metric("rel_peak", problem=sdof).constraint == "rel_peak"
     with pytest.raises(ParameterError, match="unknown metric"):
         metric("comfort")
@@ -203,3 +203,19 @@ def test_seat_index_vs_iso_weighted_acceleration_front():
     # the bound row is verified: every point's a_w within its level
     for p in f.points[1:]:
         assert p.values["aw"] <= p.level * (1 + 1e-4)
+
+
+def test_front_metrics_are_the_metric_objectives_and_seat_travel():
+    # one name per metric: the package's METRICS are the metric objectives, and a front
+    # knows each of them (with its unit) plus the seat problems' peak travel
+    import passenger_ocp.ocp as ocp
+    from passenger_ocp.ocp.metrics import METRIC_UNITS, METRICS as OBJECTIVE_METRICS
+
+    assert ocp.METRICS is OBJECTIVE_METRICS
+    assert list(FRONT_METRICS) == [*OBJECTIVE_METRICS, "seat_travel"]
+    for name in OBJECTIVE_METRICS:
+        m = metric(name)
+        assert m.kind == "objective" and m.unit == METRIC_UNITS[name]
+    assert metric("seat_travel").kind == "peak"
+    with pytest.raises(ParameterError, match="'vibration'.*aw, vdv, seat, lumbar, seat_travel"):
+        metric("vibration")

@@ -38,7 +38,7 @@ from .metrics import (LUMBAR_SIGNALS, METRIC_UNITS, METRICS, LumbarLoad, SEATVal
                       lumbar_peak_constraints, metric_objective, weighting_filter)
 from .multistart import (START_METHODS, LocalOptimum, MultiStartResult, StartRun,
                          multi_start, solve_many, start_points, with_initial)
-from .pareto import (METRICS, Metric, MetricTranscription, ParetoFront, ParetoPoint, metric,
+from .pareto import (FRONT_METRICS, Metric, MetricTranscription, ParetoFront, ParetoPoint, metric,
                      metric_value, pareto_front)
 from .robust import AGGREGATES, RobustResult, passenger_problems, robust_design
 from .objectives import (ComfortObjective, Objective, ObjectiveExpression, ObjectiveValue,
@@ -157,7 +157,7 @@ __all__ = [
     "ParetoFront",
     "ParetoPoint",
     "Metric",
-    "METRICS",
+    "FRONT_METRICS",
     "metric",
     "metric_value",
     "MetricTranscription",

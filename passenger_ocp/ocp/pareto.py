@@ -46,12 +46,13 @@ from ..errors import ParameterError, SolverError
 from ._checks import flag, int_at_least, number
 from .auto import choose_transcription
 from .multistart import solve_many, with_initial
-from .objectives import ComfortObjective, Objective, WeightedSum
+from .metrics import METRIC_UNITS, METRICS, metric_objective
+from .objectives import Objective, WeightedSum
 from .options import IpoptOptions
 from .problem import DesignProblem
 from .transcription import BoundRows, Transcription
 
-__all__ = ["Metric", "METRICS", "metric", "metric_value", "MetricTranscription",
+__all__ = ["Metric", "FRONT_METRICS", "metric", "metric_value", "MetricTranscription",
            "ParetoPoint", "ParetoFront", "pareto_front"]
 
 
@@ -102,20 +103,30 @@ class Metric:
         return "objective" if self.objective is not None else "peak"
 
 
-#: The metrics known by name (:func:`metric`).
-METRICS = {
-    "index": Metric("index", "J", objective=ComfortObjective(),
-                    description="internal-displacement comfort index"),
+_DESCRIPTIONS = {
+    "index": "internal-displacement comfort index",
+    "aw": "ISO 2631-1 Wk-weighted r.m.s. seat acceleration",
+    "vdv": "ISO 2631-1 vibration dose value of the Wk-weighted seat acceleration",
+    "seat": "SEAT value (Wk-weighted r.m.s. seat over floor acceleration)",
+    "lumbar": "lumbar load (r.m.s. deviation of the L5S1 and L4L5 forces)",
+}
+
+#: The metrics known by name (:func:`metric`): every metric objective of
+#: :mod:`passenger_ocp.ocp.metrics` (``'index'``, ``'aw'``, ``'vdv'``, ``'seat'``,
+#: ``'lumbar'``, default channels) and the peak seat travel of the seat problems.
+FRONT_METRICS = {
+    **{m: Metric(m, METRIC_UNITS[m], objective=metric_objective(m),
+                 description=_DESCRIPTIONS[m]) for m in METRICS},
     "seat_travel": Metric("seat_travel", "m", constraint="seat_travel",
                           description="largest cushion compression (static sag included)"),
 }
 
 
 def metric(spec, problem=None):
-    """The :class:`Metric` of ``spec``: a Metric, a name of :data:`METRICS`, a metric
-    objective of :mod:`passenger_ocp.ocp.metrics` (``'aw'``, ``'vdv'``, ``'seat'``,
-    ``'lumbar'``, with their default channels and units) or, with ``problem``, the name
-    of one of its path constraints (a peak metric, unit ``''``).
+    """The :class:`Metric` of ``spec``: a Metric, a name of :data:`FRONT_METRICS` (the
+    metric objectives of :mod:`passenger_ocp.ocp.metrics` with their default channels
+    and units, and ``'seat_travel'``) or, with ``problem``, the name of one of its path
+    constraints (a peak metric, unit ``''``).
 
     Raises
     ------
@@ -124,18 +135,13 @@ def metric(spec, problem=None):
     """
     if isinstance(spec, Metric):
         return spec
-    if isinstance(spec, str) and spec in METRICS:
-        return METRICS[spec]
-    from . import metrics as iso
-
-    if isinstance(spec, str) and spec in iso.METRICS:          # ISO 2631, VDV, SEAT, lumbar
-        return Metric(spec, iso.METRIC_UNITS[spec], objective=iso.metric_objective(spec),
-                      description=f"{spec} (passenger_ocp.ocp.metrics, default channels)")
+    if isinstance(spec, str) and spec in FRONT_METRICS:
+        return FRONT_METRICS[spec]
     names = [c.name for c in problem.constraints] if problem is not None else []
     if isinstance(spec, str) and spec in names:
         return Metric(spec, "", constraint=spec, description=f"peak of constraint {spec}")
     raise ParameterError(f"unknown metric {spec!r}; known metrics: "
-                         f"{', '.join(list(METRICS) + names)} (or give a "
+                         f"{', '.join(list(FRONT_METRICS) + names)} (or give a "
                          "passenger_ocp.ocp.pareto.Metric)")
 
 
@@ -562,7 +568,7 @@ def pareto_front(problem, first, second, *, points=8, transcription="auto", opti
         Variables, scenarios and constraints; a peak metric must be one of its path
         constraints (with an upper bound, which stays the limit of the first optimum).
     first, second : Metric or str
-        The minimized metric and the bounded one (names of :data:`METRICS`, e.g.
+        The minimized metric and the bounded one (names of :data:`FRONT_METRICS`, e.g.
         ``'index'``, ``'seat_travel'``, or of the problem's path constraints, e.g.
         ``'susp_travel_f'``: :func:`metric`).
     points : int, keyword-only
