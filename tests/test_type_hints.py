@@ -43,6 +43,7 @@ MODULES = (
     "passenger_ocp.ocp.plants", "passenger_ocp.ocp.transcription", "passenger_ocp.ocp.shooting",
     "passenger_ocp.ocp.frequency", "passenger_ocp.ocp.speed", "passenger_ocp.ocp.result",
     "passenger_ocp.ocp.problem", "passenger_ocp.ocp.solve",
+    "passenger_ocp.ocp.multistart", "passenger_ocp.ocp.pareto", "passenger_ocp.ocp.robust",
 )
 
 #: Modules (where the callables are defined) not annotated yet: skipped, listed explicitly
@@ -126,7 +127,9 @@ def test_walk_finds_the_public_api():
     for anchor in ("ridecore.response:TimeResponse.save", "ridecore.model:finite_number",
                    "vehicle.halfcar:HalfCar.simulate", "vehicle.roads:from_csv",
                    "passenger_ocp.parameters:_ParamMethods.from_vector",
-                   "passenger_ocp.model:PassengerModel.simulate"):
+                   "passenger_ocp.model:PassengerModel.simulate",
+                   "passenger_ocp.ocp.solve:solve", "passenger_ocp.ocp.result:DesignResult.sample",
+                   "passenger_ocp.ocp.pareto:pareto_front"):
         assert anchor in names
     assert len(CALLABLES) > 30
 

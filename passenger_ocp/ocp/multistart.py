@@ -30,14 +30,22 @@ import time
 import traceback
 import warnings
 from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import EquilibriumError, InputShapeError, ParameterError, SolverError
 from ._checks import choice, flag, int_at_least, number
 from .options import IpoptOptions
 from .problem import DesignProblem
+
+if TYPE_CHECKING:
+    import distributed
+
+    from .result import DesignResult
+    from .transcription import Transcription
 
 __all__ = ["START_METHODS", "LOCAL_CLUSTER_CONFIG", "start_points", "with_initial", "solve_many", "LocalOptimum",
            "StartRun", "MultiStartResult", "multi_start"]
@@ -52,7 +60,8 @@ def _check_problem(problem):
     return problem
 
 
-def start_points(problem, n, *, seed=None, method="sobol"):
+def start_points(problem: DesignProblem, n: int, *, seed: int | None = None,
+                 method: str = "sobol") -> np.ndarray:
     """``n`` starting designs filling the box of ``problem``'s design-variable bounds.
 
     Parameters
@@ -103,7 +112,8 @@ def start_points(problem, n, *, seed=None, method="sobol"):
     return out
 
 
-def with_initial(problem, values):
+def with_initial(problem: DesignProblem, values: Mapping[str, float] | ArrayLike
+                 ) -> DesignProblem:
     """A copy of ``problem`` whose design variables start from ``values``.
 
     Parameters
@@ -213,8 +223,12 @@ def _connect(scheduler, n_workers, n_tasks):
                            connect_timeout=30.0, worker_timeout=120.0, cluster_options=None)
 
 
-def solve_many(problems, transcription="auto", options=None, *, scheduler=None,
-               n_workers=None, backoff_rounds=3, warm_backoff=True):
+def solve_many(problems: Sequence[DesignProblem],
+               transcription: Transcription | str | Sequence[Transcription | str] = "auto",
+               options: IpoptOptions | Sequence[IpoptOptions] | None = None, *,
+               scheduler: str | distributed.Client | None = None, n_workers: int | None = None,
+               backoff_rounds: int = 3, warm_backoff: bool = True
+               ) -> list[tuple[str, DesignResult | dict[str, Any]]]:
     """:func:`solve` every problem of ``problems``, serially or on a Dask cluster.
 
     Parameters
@@ -347,12 +361,12 @@ class LocalOptimum:
         The starts that reached it.
     """
 
-    result: object
+    result: DesignResult
     objective: float
     starts: tuple
 
     @property
-    def parameters(self):
+    def parameters(self) -> dict[str, float]:
         """The optimum's design ``{name: value}``."""
         return dict(self.result.parameters)
 
@@ -419,7 +433,7 @@ class MultiStartResult:
     wall_time: float
 
     @property
-    def best(self):
+    def best(self) -> DesignResult:
         """The :class:`DesignResult` of the best verified optimum.
 
         Raises
@@ -434,16 +448,16 @@ class MultiStartResult:
         return self.optima[0].result
 
     @property
-    def failures(self):
+    def failures(self) -> tuple[StartRun, ...]:
         """The starts that did not reach a verified optimum."""
         return tuple(r for r in self.runs if not r.success)
 
     @property
-    def objectives(self):
+    def objectives(self) -> list[float]:
         """Verified objectives of the distinct optima, best first."""
         return [o.objective for o in self.optima]
 
-    def summary(self):
+    def summary(self) -> str:
         """A human-readable report: the optima, then every start."""
         n = len(self.runs)
         lines = [f"multi-start: {n} starts ({self.method}, seed {self.seed}, {self.mode}), "
@@ -463,7 +477,7 @@ class MultiStartResult:
                              f"{r.error}")
         return "\n".join(lines)
 
-    def to_dict(self):
+    def to_dict(self) -> dict[str, Any]:
         """JSON-able summary (each optimum's ``DesignResult.to_dict()`` included)."""
         return {"method": self.method, "seed": self.seed, "mode": self.mode,
                 "wall_time": self.wall_time, "variables": list(self.variable_names),
@@ -511,9 +525,13 @@ def _starts_array(problem, starts, seed, method):
     return arr, "given"
 
 
-def multi_start(problem, starts=8, *, seed=0, method="sobol", transcription="auto",
-                options=None, scheduler=None, n_workers=None, include_initial=False,
-                design_tol=0.05, objective_rtol=1e-3, backoff_rounds=3):
+def multi_start(problem: DesignProblem,
+                starts: int | ArrayLike | Sequence[Mapping[str, float]] = 8, *,
+                seed: int | None = 0, method: str = "sobol",
+                transcription: Transcription | str = "auto", options: IpoptOptions | None = None,
+                scheduler: str | distributed.Client | None = None, n_workers: int | None = None,
+                include_initial: bool = False, design_tol: float = 0.05,
+                objective_rtol: float = 1e-3, backoff_rounds: int = 3) -> MultiStartResult:
     """Solve ``problem`` from many starting designs; every distinct verified local optimum.
 
     Parameters

@@ -37,10 +37,13 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+import os
 from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import ParameterError, SolverError
 from ._checks import flag, int_at_least, number
@@ -51,6 +54,16 @@ from .objectives import Objective, WeightedSum
 from .options import IpoptOptions
 from .problem import DesignProblem
 from .transcription import BoundRows, Transcription
+
+if TYPE_CHECKING:
+    from pathlib import Path
+
+    import distributed
+    import matplotlib.axes
+    import pandas
+    import xarray
+
+    from .result import DesignResult
 
 __all__ = ["Metric", "FRONT_METRICS", "metric", "metric_value", "MetricTranscription",
            "ParetoPoint", "ParetoFront", "pareto_front"]
@@ -98,7 +111,7 @@ class Metric:
                                  f"{type(self.objective).__name__}")
 
     @property
-    def kind(self):
+    def kind(self) -> str:
         """``'objective'`` or ``'peak'``."""
         return "objective" if self.objective is not None else "peak"
 
@@ -122,7 +135,7 @@ FRONT_METRICS = {
 }
 
 
-def metric(spec, problem=None):
+def metric(spec: Metric | str, problem: DesignProblem | None = None) -> Metric:
     """The :class:`Metric` of ``spec``: a Metric, a name of :data:`FRONT_METRICS` (the
     metric objectives of :mod:`passenger_ocp.ocp.metrics` with their default channels
     and units, and ``'seat_travel'``) or, with ``problem``, the name of one of its path
@@ -157,7 +170,7 @@ def _part_label(problem, m):
                          "problem's objective")
 
 
-def metric_value(result, m):
+def metric_value(result: DesignResult, m: Metric | str) -> float:
     """The verified value of metric ``m`` (a :class:`Metric` or a name) in ``result``.
 
     Parameters
@@ -245,14 +258,15 @@ class MetricTranscription(Transcription):
                                      f"got {self.bound!r}")
             object.__setattr__(self, "bound", (str(label), float(ub)))
 
-    def build(self, problem):
+    def build(self, problem: DesignProblem) -> _MetricNLP:
         tp = self.inner.build(problem)
         return _MetricNLP(tp, self)
 
-    def solver_options(self, options):
+    def solver_options(self, options: IpoptOptions) -> dict[str, Any]:
         return self.inner.solver_options(options)
 
-    def constraint_extremes(self, values, t, window):
+    def constraint_extremes(self, values: ArrayLike, t: ArrayLike,
+                            window: tuple[float, float] | None) -> tuple[float, float]:
         return self.inner.constraint_extremes(values, t, window)
 
 
@@ -376,12 +390,12 @@ class ParetoPoint:
     level: float
     values: dict
     success: bool
-    result: object
+    result: DesignResult | None
     error: str | None
     wall_time: float
 
     @property
-    def parameters(self):
+    def parameters(self) -> dict[str, float]:
         """The point's design ``{name: value}`` (empty when it failed)."""
         return dict(self.result.parameters) if self.result is not None else {}
 
@@ -410,11 +424,11 @@ class ParetoFront:
     mode: str
     wall_time: float
 
-    def values(self, name):
+    def values(self, name: str) -> np.ndarray:
         """The verified values of metric ``name`` along the front (numpy array)."""
         return np.array([p.values[name] for p in self.points])
 
-    def is_monotone(self, rtol=1e-6):
+    def is_monotone(self, rtol: float = 1e-6) -> bool:
         """Whether the successful points trade the metrics monotonically: along the front
         the first metric never decreases and the second never increases (within ``rtol``
         of each value)."""
@@ -423,7 +437,7 @@ class ParetoFront:
         return bool(np.all(np.diff(a) >= -rtol * np.abs(a[1:]))
                     and np.all(np.diff(b) <= rtol * np.abs(b[1:])))
 
-    def to_pandas(self):
+    def to_pandas(self) -> pandas.DataFrame:
         """One row per point: ``point``, ``level``, both metrics, ``success``, ``status``,
         ``iterations``, ``wall_time``, ``error`` and the design variables."""
         import pandas as pd
@@ -442,7 +456,7 @@ class ParetoFront:
         df.attrs["units"] = {m.name: m.unit for m in self.metrics}
         return df
 
-    def to_csv(self, path):
+    def to_csv(self, path: str | os.PathLike[str]) -> Path:
         """Write :meth:`to_pandas` to a CSV file (a ``# units:`` first line); returns the
         path."""
         from pathlib import Path
@@ -454,7 +468,7 @@ class ParetoFront:
             self.to_pandas().to_csv(fh, index=False)
         return path
 
-    def to_xarray(self):
+    def to_xarray(self) -> xarray.Dataset:
         """The front as an ``xarray.Dataset`` over ``point`` (needs the ``studies`` extra:
         xarray)."""
         try:
@@ -478,7 +492,7 @@ class ParetoFront:
                         mode=self.mode)
         return ds
 
-    def to_netcdf(self, path):
+    def to_netcdf(self, path: str | os.PathLike[str]) -> Path:
         """Write :meth:`to_xarray` to a NetCDF file; returns the path."""
         from pathlib import Path
 
@@ -486,7 +500,7 @@ class ParetoFront:
         self.to_xarray().to_netcdf(path, engine="h5netcdf")
         return path
 
-    def plot(self, ax=None):
+    def plot(self, ax: matplotlib.axes.Axes | None = None) -> matplotlib.axes.Axes:
         """Plot the front (second metric against the first, failed points left out, the
         two single-objective optima marked); returns the axes."""
         import matplotlib.pyplot as plt
@@ -508,7 +522,7 @@ class ParetoFront:
         ax.legend()
         return ax
 
-    def summary(self):
+    def summary(self) -> str:
         """A human-readable table of the front."""
         a, b = self.metrics
         lines = [f"Pareto front: minimize {a.name} [{a.unit}] with {b.name} [{b.unit}] "
@@ -557,9 +571,13 @@ def _point(k, level, a, b, kind, out, tol):
                        float(out.timings.get("total", math.nan)))
 
 
-def pareto_front(problem, first, second, *, points=8, transcription="auto", options=None,
-                 scheduler=None, n_workers=None, warm=True, epsilon_slack=1e-3,
-                 level_rtol=1e-4, peak_options=None, backoff_rounds=3):
+def pareto_front(problem: DesignProblem, first: Metric | str, second: Metric | str, *,
+                 points: int = 8, transcription: Transcription | str = "auto",
+                 options: IpoptOptions | None = None,
+                 scheduler: str | distributed.Client | None = None, n_workers: int | None = None,
+                 warm: bool = True, epsilon_slack: float = 1e-3, level_rtol: float = 1e-4,
+                 peak_options: IpoptOptions | None = None, backoff_rounds: int = 3
+                 ) -> ParetoFront:
     """The Pareto front of two metrics by the epsilon-constraint method (module docstring).
 
     Parameters

@@ -31,9 +31,11 @@ import dataclasses
 import math
 import time
 from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import ParameterError, SolverError
 from ._checks import choice, number
@@ -43,6 +45,13 @@ from .plants import PassengerPlant
 from .problem import DesignProblem
 from .solve import plain_stats
 from .transcription import Transcription
+
+if TYPE_CHECKING:
+    from ..model import PassengerModel
+    from ..parameters import PassengerParameters
+
+    #: One passenger: a population preset name, parameters or a model.
+    PassengerSpec = str | PassengerParameters | PassengerModel
 
 __all__ = ["AGGREGATES", "passenger_problems", "RobustResult", "robust_design"]
 
@@ -82,7 +91,9 @@ def _models(passengers):
     return out
 
 
-def passenger_problems(problem, passengers):
+def passenger_problems(problem: DesignProblem,
+                       passengers: Sequence[PassengerSpec] | Mapping[str, PassengerSpec]
+                       ) -> dict[str, DesignProblem]:
     """The template ``problem`` once per passenger.
 
     Parameters
@@ -166,17 +177,17 @@ class RobustResult:
     k: float = 1.0
 
     @property
-    def worst(self):
+    def worst(self) -> tuple[str, float]:
         """``(passenger, verified objective)`` of the worst passenger at the robust design."""
         name = max(self.per_passenger, key=self.per_passenger.get)
         return name, self.per_passenger[name]
 
-    def evaluate(self, design):
+    def evaluate(self, design: Mapping[str, float] | ArrayLike) -> dict[str, float]:
         """Verified objective of every passenger at ``design`` (mapping name -> value):
         ``{passenger: objective}`` (e.g. to compare with the nominal passenger's optimum)."""
         return {n: float(pb.verify(design).total) for n, pb in self.problems.items()}
 
-    def summary(self):
+    def summary(self) -> str:
         """A human-readable report."""
         lines = [f"robust design ({self.aggregate}, {len(self.problems)} passengers): "
                  f"{self.status}, {self.iterations} iterations, success={self.success}, "
@@ -195,7 +206,7 @@ class RobustResult:
                                  f"margin {c.margin:.3g}")
         return "\n".join(lines)
 
-    def to_dict(self):
+    def to_dict(self) -> dict[str, Any]:
         """JSON-able summary."""
         return {"success": self.success, "status": self.status, "iterations": self.iterations,
                 "aggregate": self.aggregate, "k": self.k, "parameters": dict(self.parameters),
@@ -223,8 +234,12 @@ def _aggregate(values, weights, aggregate, k):
     return float(_combine(list(values), list(weights), aggregate, k))
 
 
-def robust_design(problem, passengers, *, aggregate="mean", k=1.0, weights=None,
-                  transcription="auto", options=None):
+def robust_design(problem: DesignProblem,
+                  passengers: Sequence[PassengerSpec] | Mapping[str, PassengerSpec], *,
+                  aggregate: str = "mean", k: float = 1.0,
+                  weights: Mapping[str, float] | None = None,
+                  transcription: Transcription | str = "auto",
+                  options: IpoptOptions | None = None) -> RobustResult:
     """One design for every passenger of ``passengers`` (see the module docstring).
 
     Parameters
