@@ -44,6 +44,11 @@ MODULES = (
     "passenger_ocp.ocp.frequency", "passenger_ocp.ocp.speed", "passenger_ocp.ocp.result",
     "passenger_ocp.ocp.problem", "passenger_ocp.ocp.solve",
     "passenger_ocp.ocp.multistart", "passenger_ocp.ocp.pareto", "passenger_ocp.ocp.robust",
+    "passenger_ocp.control", "passenger_ocp.control.plant", "passenger_ocp.control.weighting",
+    "passenger_ocp.control.reduction", "passenger_ocp.control.controller",
+    "passenger_ocp.control.skyhook", "passenger_ocp.control.lqr", "passenger_ocp.control.synthesis",
+    "passenger_ocp.control.simulation", "passenger_ocp.control.mpc",
+    "passenger_ocp.control.codegen",
 )
 
 #: Modules (where the callables are defined) not annotated yet: skipped, listed explicitly

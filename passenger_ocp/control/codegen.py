@@ -37,7 +37,9 @@ import dataclasses
 import os
 import re
 import subprocess
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
@@ -46,6 +48,14 @@ from ridecore.model import finite_number
 
 from ..compiled import CompilerUnavailableError, compiler
 from ..errors import InputShapeError, ParameterError, SolverError
+
+if TYPE_CHECKING:
+    import vehicle
+    from numpy.typing import ArrayLike
+
+    from ..coupling import CoupledModel
+    from ..model import PassengerModel
+    from .controller import Controller
 
 __all__ = [
     "CExport",
@@ -72,7 +82,7 @@ def _controller_matrices(k):
         (k.C, (k.noutputs, k.nstates)), (k.D, (k.noutputs, k.ninputs))))
 
 
-def controller_function(controller, *, sample_time: float | None = None,
+def controller_function(controller: Controller, *, sample_time: float | None = None,
                         name: str | None = None) -> ca.Function:
     """A linear controller as a CasADi function.
 
@@ -128,7 +138,9 @@ def controller_function(controller, *, sample_time: float | None = None,
                        ["xk_next" if dt else "xk_dot", "u"])
 
 
-def model_functions(model, *, name: str | None = None, smooth: bool = False):
+def model_functions(model: PassengerModel | vehicle.HalfCar | CoupledModel, *,
+                    name: str | None = None, smooth: bool = False
+                    ) -> tuple[ca.Function, ca.Function]:
     """``dynamics`` and ``outputs`` of a model as CasADi functions named for export.
 
     Parameters
@@ -205,7 +217,9 @@ def _functions_of(obj, name, sample_time):
     return list(model_functions(obj, name=name))
 
 
-def export_c(obj, directory, *, name: str | None = None, sample_time: float | None = None,
+def export_c(obj: Controller | PassengerModel | vehicle.HalfCar | CoupledModel | ca.Function
+             | Sequence[ca.Function], directory: str | os.PathLike[str], *,
+             name: str | None = None, sample_time: float | None = None,
              harness: bool = True) -> CExport:
     """Generate dependency-free C code of a controller, a model or CasADi functions.
 
@@ -334,7 +348,8 @@ int main(int argc, char** argv) {{
 """
 
 
-def compile_harness(export: CExport, *, executable=None, flags=("-O2",)) -> Path:
+def compile_harness(export: CExport, *, executable: str | os.PathLike[str] | None = None,
+                    flags: Sequence[str] = ("-O2",)) -> Path:
     """Compile an export's harness with the system C compiler (``$CC``, ``gcc``, ``cc``).
 
     Parameters
@@ -377,7 +392,8 @@ def compile_harness(export: CExport, *, executable=None, flags=("-O2",)) -> Path
     return exe
 
 
-def run_harness(executable, function: str, inputs) -> np.ndarray:
+def run_harness(executable: str | os.PathLike[str], function: str,
+                inputs: Sequence[ArrayLike]) -> np.ndarray:
     """Evaluate one generated function through a compiled harness.
 
     Parameters

@@ -21,11 +21,17 @@ controllability Gramian.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import InputShapeError, ParameterError, SignalError
+
+if TYPE_CHECKING:
+    import control
+
+    from .plant import ControlPlant
 
 __all__ = ["Controller", "closed_loop", "h2_norm", "measurement_rows", "state_projection"]
 
@@ -50,16 +56,16 @@ class Controller:
         -> (u, xk_next)`` at each sample; ``sys`` is then the unconstrained law.
     """
 
-    sys: object
+    sys: control.StateSpace
     measurements: tuple
     controls: tuple
     name: str
     report: Mapping
-    plant: object = None
-    step: object = None
+    plant: ControlPlant | None = None
+    step: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
 
     @property
-    def sample_time(self):
+    def sample_time(self) -> float | None:
         """The sample time (s) of a discrete controller, None for a continuous one."""
         dt = self.sys.dt
         return None if dt in (None, 0) or dt is True else float(dt)
@@ -73,7 +79,8 @@ def _model_states(plant):
     return plant.basis.shape[1]
 
 
-def measurement_rows(plant, names):
+def measurement_rows(plant: ControlPlant, names: Sequence[str]
+                     ) -> tuple[np.ndarray, np.ndarray]:
     """``(C_m, D_m)`` of measurements on ``plant.sys`` (rows over its states and inputs).
 
     Raises
@@ -113,14 +120,15 @@ def _z_index(name, nz):
     return None
 
 
-def state_projection(plant):
+def state_projection(plant: ControlPlant) -> np.ndarray:
     """``P`` with ``z = P xi``: the left inverse of :attr:`ControlPlant.basis` (``xi`` the
     full linear state, ``x - x0`` for road and force inputs)."""
     T = plant.basis
     return np.linalg.solve(T.T @ T, T.T)
 
 
-def closed_loop(plant, controller, *, name=None):
+def closed_loop(plant: ControlPlant, controller: Controller, *,
+                name: str | None = None) -> control.StateSpace:
     """The linear closed loop of a plant and a controller.
 
     Parameters
@@ -181,7 +189,8 @@ def closed_loop(plant, controller, *, name=None):
                       name=name or f"{s.name}_{controller.name}")
 
 
-def h2_norm(sys, outputs=None, inputs=None):
+def h2_norm(sys: control.StateSpace, outputs: Sequence[str] | None = None,
+            inputs: Sequence[str] | None = None) -> float:
     """H2 norm of a stable, strictly proper (in the selected channels) linear system.
 
     Parameters

@@ -24,6 +24,7 @@ norm of the cost output is never above the passive (``u = 0``) one.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -31,6 +32,9 @@ from ridecore.model import finite_number
 
 from ..errors import ParameterError, SignalError
 from .controller import Controller, _check_controls
+
+if TYPE_CHECKING:
+    from .plant import ControlPlant
 
 __all__ = ["lqr"]
 
@@ -74,7 +78,7 @@ def _cost_matrices(plant, performance, control_weight, control_scales):
     return Q, R, N, fu, scales
 
 
-def lqr(plant, *, performance: Mapping, control_weight: float = 1.0,
+def lqr(plant: ControlPlant, *, performance: Mapping, control_weight: float = 1.0,
         control_scales: Mapping | None = None) -> Controller:
     """LQR state feedback on a (weighted) control plant.
 

@@ -40,7 +40,8 @@ law (a discrete ``control.StateSpace`` with ``dt = Ts``) and ``step`` = the
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
@@ -50,12 +51,18 @@ from ridecore.model import finite_number
 from ..errors import ParameterError, SignalError, SolverError
 from .controller import Controller, _check_controls
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from .plant import ControlPlant
+
 __all__ = ["MPCLaw", "balancing_projection", "mpc"]
 
 _SOLVERS = ("hpipm", "osqp", "qpoases", "daqp", "proxqp", "qrqp")
 
 
-def balancing_projection(A, B, C, order):
+def balancing_projection(A: ArrayLike, B: ArrayLike, C: ArrayLike, order: int
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Square-root balanced truncation with its projection matrices.
 
     Parameters
@@ -137,7 +144,7 @@ class MPCLaw:
         QP solver's own time (CasADi's ``t_wall_solver`` statistics).
     """
 
-    def __init__(self, spec: Mapping):
+    def __init__(self, spec: Mapping) -> None:
         """Built by :func:`mpc` from its ``spec`` (the matrices and limits above)."""
         g = dict(spec)
         self.Ad, self.Bd, self.Q, self.R, self.N, self.P, self.K = (
@@ -278,7 +285,7 @@ class MPCLaw:
         self._ubx = np.tile(umax, len(blocks))
         self._args = {"h": Hdm, "a": Adm, "lbx": ca.DM(self._lbx), "ubx": ca.DM(self._ubx)}
 
-    def solve(self, xr):
+    def solve(self, xr: ArrayLike) -> tuple[np.ndarray, dict[str, Any]]:
         """The optimal input sequence from the reduced state ``xr``.
 
         Returns
@@ -344,11 +351,11 @@ def _solver_time(st):
     return float(st.get("t_wall_total", 0.0))
 
 
-def mpc(plant, *, performance: Mapping, control_weight: float = 1.0,
+def mpc(plant: ControlPlant, *, performance: Mapping, control_weight: float = 1.0,
         control_scales: Mapping | None = None, sample_time: float = 0.02,
         horizon: float = 2.0, order: int | None = None, force_limits: Mapping | None = None,
         stroke_limits: Mapping | None = None, solver: str = "daqp",
-        formulation: str | None = None, move_blocks=None,
+        formulation: str | None = None, move_blocks: Sequence[int] | None = None,
         solver_options: Mapping | None = None) -> Controller:
     """Linear MPC with force and stroke constraints on a weighted control plant.
 

@@ -47,13 +47,24 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ridecore.model import finite_number
 
 from ..errors import InputShapeError, ParameterError, SignalError
 from ..linear import _reduce_zero_modes
+
+if TYPE_CHECKING:
+    import control
+    import vehicle
+    from ridecore.model import EquilibriumPoint
+
+    from ..coupling import CoupledModel
+    from ..model import PassengerModel
+    from .reduction import ReducedModel
 
 __all__ = ["ControlPlant", "control_plant", "plant_inputs", "plant_outputs"]
 
@@ -80,7 +91,7 @@ def _kind_of(model):
                           f"CoupledModel, got {type(model).__name__}")
 
 
-def plant_inputs(model) -> dict:
+def plant_inputs(model: PassengerModel | vehicle.HalfCar | CoupledModel) -> dict:
     """The linear inputs a model offers.
 
     Returns
@@ -129,7 +140,8 @@ def _all_joints():
     return JOINTS
 
 
-def plant_outputs(model, index_weights=None) -> dict:
+def plant_outputs(model: PassengerModel | vehicle.HalfCar | CoupledModel,
+                  index_weights: str | Mapping[str, float] | None = None) -> dict:
     """The linear outputs a model offers: ``{name: (source, gain)}`` with ``source`` a
     model output or state name (``gain`` 1) or, for an index term, the joint deformation
     output with ``gain = sqrt(w)``."""
@@ -217,25 +229,28 @@ class ControlPlant:
         The ``index_weights`` the plant was built with.
     """
 
-    sys: object
+    sys: control.StateSpace
     disturbances: tuple
     controls: tuple
     outputs: tuple
     units: Mapping
-    operating_point: object
+    operating_point: control.OperatingPoint
     basis: np.ndarray
     removed: Mapping
     limits: Mapping
     travel: Mapping
-    model: object = None
+    model: PassengerModel | vehicle.HalfCar | CoupledModel | None = None
     weightings: Mapping = dataclasses.field(default_factory=dict)
     index_weights: object = None
 
     # ---- construction -------------------------------------------------------------------
     @classmethod
-    def from_model(cls, model, *, disturbances, controls=(), outputs, eq=None, p=None,
-                   speed: float = 0.0, index_weights=None, require_stable: bool = True,
-                   zero_tol: float = 1e-10):
+    def from_model(cls, model: PassengerModel | vehicle.HalfCar | CoupledModel, *,
+                   disturbances: Sequence[str], controls: Sequence[str] = (),
+                   outputs: Sequence[str],
+                   eq: EquilibriumPoint | ArrayLike | None = None, p: ArrayLike | None = None,
+                   speed: float = 0.0, index_weights: str | Mapping[str, float] | None = None,
+                   require_stable: bool = True, zero_tol: float = 1e-10) -> ControlPlant:
         """Linearize ``model`` and build the plant (arguments as :func:`control_plant`)."""
         import control
         import scipy.linalg
@@ -346,12 +361,12 @@ class ControlPlant:
 
     # ---- views ----------------------------------------------------------------------------
     @property
-    def inputs(self):
+    def inputs(self) -> tuple[str, ...]:
         """``disturbances + controls``."""
         return self.disturbances + self.controls
 
     @property
-    def nstates(self):
+    def nstates(self) -> int:
         """Order of :attr:`sys`."""
         return self.sys.nstates
 
@@ -374,11 +389,13 @@ class ControlPlant:
         raise SignalError(f"unknown signal {name!r} of the plant; signals: "
                           f"{', '.join(signals)}")
 
-    def poles(self):
+    def poles(self) -> np.ndarray:
         """Poles of :attr:`sys` (rad/s)."""
         return np.linalg.eigvals(np.asarray(self.sys.A))
 
-    def weighted(self, weightings, *, keep: bool = True, high_pass: bool = True,
+    def weighted(self, weightings: Sequence[str]
+                 | Mapping[str, str | tuple[str, float] | None], *, keep: bool = True,
+                 high_pass: bool = True,
                  low_pass: bool = True) -> ControlPlant:
         """This plant with ISO 2631 weighting filters on some outputs.
 
@@ -433,7 +450,7 @@ class ControlPlant:
                 out[t] = lim.max_stroke
         return out
 
-    def scaled(self, scales=None):
+    def scaled(self, scales: Mapping[str, float] | None = None) -> control.StateSpace:
         """The plant in normalized units: ``u = S_u u_n``, ``y_n = S_y^-1 y``.
 
         Parameters
@@ -474,7 +491,7 @@ class ControlPlant:
                           inputs=list(self.inputs), outputs=list(self.outputs),
                           states=list(s.state_labels), name=f"{s.name}_scaled")
 
-    def reduce(self, order=None, *, tol=None):
+    def reduce(self, order: int | None = None, *, tol: float | None = None) -> ReducedModel:
         """Balanced truncation of :attr:`sys`
         (:func:`passenger_ocp.control.reduction.balanced_truncation`)."""
         from .reduction import balanced_truncation
@@ -545,9 +562,12 @@ def _actuators(model, kind, c_names):
     return limits, travel
 
 
-def control_plant(model, *, disturbances, controls=(), outputs, eq=None, p=None,
-                  speed: float = 0.0, index_weights=None, require_stable: bool = True,
-                  zero_tol: float = 1e-10) -> ControlPlant:
+def control_plant(model: PassengerModel | vehicle.HalfCar | CoupledModel, *,
+                  disturbances: Sequence[str], controls: Sequence[str] = (),
+                  outputs: Sequence[str],
+                  eq: EquilibriumPoint | ArrayLike | None = None, p: ArrayLike | None = None,
+                  speed: float = 0.0, index_weights: str | Mapping[str, float] | None = None,
+                  require_stable: bool = True, zero_tol: float = 1e-10) -> ControlPlant:
     """A minimal, stable, well-scaled linear plant for control design.
 
     Parameters

@@ -20,10 +20,14 @@ from __future__ import annotations
 import dataclasses
 import math
 import warnings
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import InputShapeError, ParameterError
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = ["ReducedModel", "balanced_truncation", "hankel_singular_values"]
 
@@ -45,14 +49,14 @@ class ReducedModel:
         ``hsv[order]``).
     """
 
-    sys: object
+    sys: control.StateSpace
     order: int
     full_order: int
     hsv: np.ndarray
     error_bound: float
 
     @property
-    def lower_bound(self):
+    def lower_bound(self) -> float:
         """``hsv[order]`` (0 if nothing was discarded): no order-``r`` model does better."""
         return float(self.hsv[self.order]) if self.order < self.full_order else 0.0
 
@@ -99,7 +103,7 @@ def _stable_ss(sys):
     return A, np.asarray(sys.B, dtype=float), np.asarray(sys.C, dtype=float)
 
 
-def hankel_singular_values(sys) -> np.ndarray:
+def hankel_singular_values(sys: control.StateSpace) -> np.ndarray:
     """Hankel singular values of a stable ``control.StateSpace``, largest first (SLICOT
     square-root method)."""
     A, B, C = _stable_ss(sys)
@@ -107,7 +111,8 @@ def hankel_singular_values(sys) -> np.ndarray:
     return np.asarray(hsv, dtype=float)
 
 
-def balanced_truncation(sys, order: int | None = None, *, tol: float | None = None
+def balanced_truncation(sys: control.StateSpace, order: int | None = None, *,
+                        tol: float | None = None
                         ) -> ReducedModel:
     """Balanced truncation of a stable linear system with its error bound.
 

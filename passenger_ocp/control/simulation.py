@@ -33,6 +33,8 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
@@ -42,6 +44,11 @@ from ridecore.response import TimeResponse
 
 from ..errors import InputShapeError, SignalError, SolverError
 from .controller import _z_index, state_projection
+
+if TYPE_CHECKING:
+    import vehicle
+
+    from .controller import Controller
 
 __all__ = ["ClosedLoopRun", "simulate_closed_loop"]
 
@@ -226,10 +233,13 @@ def _sampled(controller, model, pv, x, uc_sym, u_of, m_dep, smooth, xs, tg, dt, 
                                    "sample_time": Ts}
 
 
-def simulate_closed_loop(controller, road, *, t_end: float, dt: float = 0.005,
-                         start: float = 0.0, noise=None, seed: int = 0,
+def simulate_closed_loop(controller: Controller, road: vehicle.RoadProfile, *,
+                         t_end: float, dt: float = 0.005,
+                         start: float = 0.0, noise: Mapping[str, float] | None = None,
+                         seed: int = 0,
                          rtol: float = 1e-6, atol: float = 1e-8, smooth: bool = False,
-                         max_step=None, compiled: bool = False) -> ClosedLoopRun:
+                         max_step: float | None = None,
+                         compiled: bool = False) -> ClosedLoopRun:
     """Run a controller on the exact nonlinear model of its plant over a road.
 
     A sampled controller (discrete ``sys``, or a ``step`` law such as MPC) runs at its

@@ -21,6 +21,7 @@ outputs of the plant. Below ``f_c`` the controller acts less than the ideal skyh
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -28,6 +29,9 @@ from ridecore.model import finite_number
 
 from ..errors import SignalError
 from .controller import Controller, _check_controls
+
+if TYPE_CHECKING:
+    from .plant import ControlPlant
 
 __all__ = ["skyhook"]
 
@@ -38,7 +42,7 @@ def _lever(plant, axle):
     return params.a if axle == "front" else -params.b
 
 
-def skyhook(plant, *, seat: float = 0.0, sky: float = 0.0, ground: float = 0.0,
+def skyhook(plant: ControlPlant, *, seat: float = 0.0, sky: float = 0.0, ground: float = 0.0,
             cutoff: float = 0.1) -> Controller:
     """Skyhook / groundhook controller for the plant's actuators.
 

@@ -24,7 +24,8 @@ gamma on the coupled car; docs/control.md.)
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -33,12 +34,19 @@ from ridecore.model import finite_number
 from ..errors import ParameterError, SignalError
 from .controller import Controller, _check_controls, measurement_rows
 
+if TYPE_CHECKING:
+    import control
+
+    from .plant import ControlPlant
+
 __all__ = ["generalized_plant", "h2_synthesis"]
 
 
-def generalized_plant(plant, *, performance: Mapping, measurements, noise: Mapping,
+def generalized_plant(plant: ControlPlant, *, performance: Mapping,
+                      measurements: str | Sequence[str], noise: Mapping,
                       control_weight: float = 1.0, control_scales: Mapping | None = None,
-                      integrate: float | None = None):
+                      integrate: float | None = None
+                      ) -> tuple[control.StateSpace, dict[str, int]]:
     """The synthesis plant ``P`` (module docstring).
 
     Returns
@@ -144,8 +152,10 @@ def _norms(P, K, sizes):
     return h2_norm(cl), h2_norm(passive), cl
 
 
-def h2_synthesis(plant, *, performance, measurements, noise, control_weight: float = 1.0,
-                 control_scales=None, integrate: float | None = None) -> Controller:
+def h2_synthesis(plant: ControlPlant, *, performance: Mapping,
+                 measurements: str | Sequence[str], noise: Mapping,
+                 control_weight: float = 1.0, control_scales: Mapping | None = None,
+                 integrate: float | None = None) -> Controller:
     """H2-optimal output feedback (``control.h2syn``, SLICOT SB10HD).
 
     Parameters are those of :func:`generalized_plant`.

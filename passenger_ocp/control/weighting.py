@@ -18,12 +18,16 @@ coupled names (``passenger_seat_acc_z``) are looked up without the prefix.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 from ridecore.model import finite_number
 
 from ..comfort.iso2631 import WEIGHTING_NAMES, default_comfort_channels, weighting_state_space
 from ..errors import ParameterError, SignalError
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = ["iso_filter", "weight_outputs", "default_weighting", "weighted_name"]
 
@@ -89,8 +93,9 @@ def _spec(signal, spec):
     return w, finite_number(f"the multiplying factor k of {signal!r}", k, positive=True)
 
 
-def iso_filter(signal: str, weighting=None, *, k: float | None = None, output=None,
-               high_pass: bool = True, low_pass: bool = True):
+def iso_filter(signal: str, weighting: str | None = None, *, k: float | None = None,
+               output: str | None = None, high_pass: bool = True,
+               low_pass: bool = True) -> control.StateSpace:
     """The ISO weighting of one acceleration signal as a named ``control.StateSpace``.
 
     Parameters
@@ -139,8 +144,10 @@ def iso_filter(signal: str, weighting=None, *, k: float | None = None, output=No
                       states=[f"{w}_{s}" for s in ws.state_names], name=f"iso_{w}_{signal}")
 
 
-def weight_outputs(sys, weightings, *, keep: bool = True, high_pass: bool = True,
-                   low_pass: bool = True, name=None):
+def weight_outputs(sys: control.StateSpace,
+                   weightings: Sequence[str] | Mapping[str, str | tuple[str, float] | None], *,
+                   keep: bool = True, high_pass: bool = True, low_pass: bool = True,
+                   name: str | None = None) -> control.StateSpace:
     """Append ISO weighting filters to outputs of a named linear system.
 
     Parameters
