@@ -171,7 +171,7 @@ def _animate(argv, prog="passenger-ocp animate"):
 
 
 def _pareto(argv, prog="passenger-ocp pareto"):
-    from .ocp.pareto_cli import pareto_main
+    from .ocp.cli import pareto_main
     return pareto_main(argv, prog=prog)
 
 

@@ -17,9 +17,17 @@ OCP = pathlib.Path(__file__).resolve().parents[1] / "passenger_ocp" / "ocp"
 
 def _sibling_imports(path):
     """Modules of passenger_ocp.ocp imported anywhere in ``path`` (top level or inside
-    functions)."""
+    functions), except type-only imports (``if TYPE_CHECKING:`` blocks, never executed)."""
+    tree = ast.parse(path.read_text())
+    type_only = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and isinstance(node.test, ast.Name) \
+                and node.test.id == "TYPE_CHECKING":
+            type_only.update(id(n) for b in node.body for n in ast.walk(b))
     out = set()
-    for node in ast.walk(ast.parse(path.read_text())):
+    for node in ast.walk(tree):
+        if id(node) in type_only:
+            continue
         if isinstance(node, ast.ImportFrom) and node.level == 1:
             if node.module:
                 out.add(node.module.split(".")[0])

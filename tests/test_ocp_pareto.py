@@ -151,7 +151,7 @@ def test_seat_index_vs_seat_travel_front():
 
 def test_cli_pareto_rejects_bad_input(tmp_path, capsys):
     from passenger_ocp.ocp.cli import design_seat_main
-    from passenger_ocp.ocp.pareto_cli import pareto_main
+    from passenger_ocp.ocp.cli import pareto_main
 
     assert design_seat_main(["--pareto", "index", "--output", str(tmp_path / "o")]) == 3
     assert "two metrics" in capsys.readouterr().err

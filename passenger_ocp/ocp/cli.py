@@ -27,7 +27,7 @@ from ..errors import ParameterError, SolverError
 
 __all__ = ["design_seat_main", "design_suspension_main", "build_seat_problem_from_config",
            "load_config", "plan_speed_main", "load_speed_config",
-           "build_speed_problem_from_config", "MAX_CSV_BYTES"]
+           "build_speed_problem_from_config", "pareto_main", "MAX_CSV_BYTES"]
 
 _SECTIONS = {"design", "scenario", "objective", "solver", "output", "validity", "pareto"}
 _DESIGN_KEYS = {"variables", "include", "travel_limit", "keep_contact", "form",
@@ -984,6 +984,55 @@ def plan_speed_main(argv=None, *, prog="passenger-ocp plan-speed"):
     output directory (``docs/cli.md``).
     """
     return guarded(lambda a: _plan_speed(a, prog), sys.argv[1:] if argv is None else argv)
+
+
+
+# ---- passenger-ocp pareto CONFIG.toml (a design command with --pareto) -------------------
+def _pareto(argv, prog):
+    from .pareto_cli import PARETO_KEYS
+
+    ap = ArgumentParser(prog=prog, description="Pareto front of two design metrics "
+                        "(epsilon-constraint sweep, every point verified) from a design TOML "
+                        "file with a [pareto] table.")
+    ap.add_argument("config", metavar="CONFIG.toml")
+    ap.add_argument("--points", type=int, help="points on the front (default: [pareto] "
+                    "points, else 8)")
+    ap.add_argument("--output", metavar="DIR", help="output directory (default: [output] "
+                    "directory, else pareto_output)")
+    ap.add_argument("--no-plots", action="store_true", help="no front.png")
+    ap.add_argument("--quiet", action="store_true", help="no progress lines")
+    args = ap.parse_args(argv)
+    cfg = read_toml(args.config, what="design configuration")
+    spec = cfg.get("pareto")
+    if not isinstance(spec, dict):
+        raise ParameterError(f"{args.config}: a [pareto] table is needed (keys: "
+                             f"{', '.join(sorted(PARETO_KEYS))})")
+    kind = spec.get("problem", "seat")
+    if kind not in ("seat", "suspension"):
+        raise ParameterError(f"[pareto] problem must be 'seat' or 'suspension', got {kind!r}")
+    metrics = spec.get("metrics")
+    if not isinstance(metrics, list) or len(metrics) != 2 or \
+            not all(isinstance(m, str) for m in metrics):
+        raise ParameterError(f"[pareto] metrics must be two metric names [minimized, "
+                             f"bounded], got {metrics!r}")
+    flags = ["--config", args.config, "--pareto", ",".join(metrics)]
+    out = args.output or cfg.get("output", {}).get("directory") or "pareto_output"
+    flags += ["--output", str(out)]
+    if args.points is not None:
+        flags += ["--points", str(args.points)]
+    if args.no_plots:
+        flags.append("--no-plots")
+    if args.quiet:
+        flags.append("--quiet")
+    main = design_seat_main if kind == "seat" else design_suspension_main
+    return main(flags, prog=prog)
+
+
+def pareto_main(argv=None, *, prog="passenger-ocp pareto"):
+    """``passenger-ocp pareto CONFIG.toml``: the Pareto front of a design file's
+    ``[pareto]`` table; returns the exit code (0 every point verified, 1 a point failed
+    or did not verify, 2 an end of the front could not be found, 3 bad input)."""
+    return guarded(lambda a: _pareto(a, prog), sys.argv[1:] if argv is None else argv)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -19,12 +19,11 @@ from __future__ import annotations
 
 import json
 import sys
-from pathlib import Path
 
-from .._cliutil import EXIT_FAILED, EXIT_INVALID, EXIT_OK, ArgumentParser, guarded, read_toml
+from .._cliutil import EXIT_FAILED, EXIT_INVALID, EXIT_OK
 from ..errors import ParameterError, SolverError
 
-__all__ = ["PARETO_KEYS", "pareto_main", "run_pareto"]
+__all__ = ["PARETO_KEYS", "run_pareto"]
 
 #: Keys of the ``[pareto]`` table.
 PARETO_KEYS = {"problem", "metrics", "points", "warm", "scheduler", "n_workers"}
@@ -91,54 +90,3 @@ def run_pareto(problem, cfg, args, transcription, options, out, plots):
         if not p.success:
             print(f"INVALID: point {p.index}: {p.error}", file=sys.stderr)
     return EXIT_INVALID
-
-
-def _pareto(argv, prog):
-    ap = ArgumentParser(prog=prog, description="Pareto front of two design metrics "
-                        "(epsilon-constraint sweep, every point verified) from a design TOML "
-                        "file with a [pareto] table.")
-    ap.add_argument("config", metavar="CONFIG.toml")
-    ap.add_argument("--points", type=int, help="points on the front (default: [pareto] "
-                    "points, else 8)")
-    ap.add_argument("--output", metavar="DIR", help="output directory (default: [output] "
-                    "directory, else pareto_output)")
-    ap.add_argument("--no-plots", action="store_true", help="no front.png")
-    ap.add_argument("--quiet", action="store_true", help="no progress lines")
-    args = ap.parse_args(argv)
-    cfg = read_toml(args.config, what="design configuration")
-    spec = cfg.get("pareto")
-    if not isinstance(spec, dict):
-        raise ParameterError(f"{args.config}: a [pareto] table is needed (keys: "
-                             f"{', '.join(sorted(PARETO_KEYS))})")
-    kind = spec.get("problem", "seat")
-    if kind not in ("seat", "suspension"):
-        raise ParameterError(f"[pareto] problem must be 'seat' or 'suspension', got {kind!r}")
-    metrics = spec.get("metrics")
-    if not isinstance(metrics, list) or len(metrics) != 2 or \
-            not all(isinstance(m, str) for m in metrics):
-        raise ParameterError(f"[pareto] metrics must be two metric names [minimized, "
-                             f"bounded], got {metrics!r}")
-    flags = ["--config", args.config, "--pareto", ",".join(metrics)]
-    out = args.output or cfg.get("output", {}).get("directory") or "pareto_output"
-    flags += ["--output", str(out)]
-    if args.points is not None:
-        flags += ["--points", str(args.points)]
-    if args.no_plots:
-        flags.append("--no-plots")
-    if args.quiet:
-        flags.append("--quiet")
-    from .cli import design_seat_main, design_suspension_main
-
-    main = design_seat_main if kind == "seat" else design_suspension_main
-    return main(flags, prog=prog)
-
-
-def pareto_main(argv=None, *, prog="passenger-ocp pareto"):
-    """``passenger-ocp pareto CONFIG.toml``: the Pareto front of a design file's
-    ``[pareto]`` table; returns the exit code (0 every point verified, 1 a point failed
-    or did not verify, 2 an end of the front could not be found, 3 bad input)."""
-    return guarded(lambda a: _pareto(a, prog), sys.argv[1:] if argv is None else argv)
-
-
-if __name__ == "__main__":                   # pragma: no cover
-    sys.exit(pareto_main())
