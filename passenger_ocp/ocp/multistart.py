@@ -47,7 +47,7 @@ if TYPE_CHECKING:
     from .result import DesignResult
     from .transcription import Transcription
 
-__all__ = ["START_METHODS", "LOCAL_CLUSTER_CONFIG", "start_points", "with_initial", "solve_many", "LocalOptimum",
+__all__ = ["START_METHODS", "start_points", "with_initial", "solve_many", "LocalOptimum",
            "StartRun", "MultiStartResult", "multi_start"]
 
 #: Sampling methods of :func:`start_points`.
@@ -201,24 +201,11 @@ def _remote_solve(problem_blob, transcription, options, solve_kwargs):
     return kind, out
 
 
-#: Dask settings of the local clusters of :func:`solve_many`: the workers' statistical
-#: profiler takes the GIL every 10 ms, and single shooting's sensitivity cache is a
-#: Python callback that IPOPT calls many times per iteration (measured: a seat solve on a
-#: profiled worker 19.2 s in IPOPT against 10.6 s unprofiled and 11.8 s serially).
-LOCAL_CLUSTER_CONFIG = {"distributed.worker.profile.enabled": False}
-
-
 def _connect(scheduler, n_workers, n_tasks):
     from ..studies import runner
 
     if isinstance(scheduler, str) and scheduler == "local":
-        runner._require("distributed")          # its defaults enter dask.config
-        import dask
-
-        with dask.config.set(LOCAL_CLUSTER_CONFIG):
-            return runner._connect(None, n_workers=n_workers, n_pending=n_tasks,
-                                   connect_timeout=30.0, worker_timeout=120.0,
-                                   cluster_options=None)
+        scheduler = None                        # the studies' local cluster
     return runner._connect(scheduler, n_workers=n_workers, n_pending=n_tasks,
                            connect_timeout=30.0, worker_timeout=120.0, cluster_options=None)
 
@@ -242,8 +229,9 @@ def solve_many(problems: Sequence[DesignProblem],
     scheduler : None, 'local', str or distributed.Client, keyword-only
         ``None``: one after the other in this process. ``'local'``: a local Dask cluster
         of ``n_workers`` single-threaded worker processes (default: one per CPU, at most
-        one per problem) with :data:`LOCAL_CLUSTER_CONFIG`, closed afterwards. A ``tcp://host:port`` address or a
-        ``distributed.Client``: that cluster (the studies' scheduler,
+        one per problem) with
+        :data:`passenger_ocp.studies.runner.LOCAL_CLUSTER_CONFIG`, closed afterwards. A
+        ``tcp://host:port`` address or a ``distributed.Client``: that cluster (the studies' scheduler,
         :mod:`passenger_ocp.studies`).
     n_workers : int, optional, keyword-only
         Workers of the local cluster.

@@ -64,7 +64,13 @@ __all__ = [
     "load_results",
     "failed_cases",
     "default_checkpoint_dir",
+    "LOCAL_CLUSTER_CONFIG",
 ]
+
+#: Dask settings of the local clusters the package starts (studies, multi-start, Pareto
+#: fronts): the workers' statistical profiler off. It takes the GIL every 10 ms, which
+#: slows short cases and Python callbacks inside IPOPT (``docs/studies.md``).
+LOCAL_CLUSTER_CONFIG = {"distributed.worker.profile.enabled": False}
 
 _log = logging.getLogger(__name__)
 _TRACEBACK_LIMIT = 20_000
@@ -360,8 +366,11 @@ def _connect(scheduler, *, n_workers, n_pending, connect_timeout, worker_timeout
         return client, True, None, "scheduler", scheduler
     n = n_workers if n_workers is not None else max(1, min(_available_cpus(), n_pending))
     options = {"dashboard_address": ":0", **dict(cluster_options or {})}  # no fixed port
-    cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                       **options)
+    import dask
+
+    with dask.config.set(LOCAL_CLUSTER_CONFIG):
+        cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                           **options)
     try:
         client = distributed.Client(cluster, set_as_default=False)
     except BaseException:
