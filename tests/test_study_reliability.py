@@ -86,8 +86,9 @@ def test_changed_evaluator_recomputes_every_case(tmp_path, monkeypatch):
     assert second.attrs["n_computed"] == 10 and second.attrs["n_from_checkpoint"] == 0
     assert second.attrs["n_stale_checkpoint_versions"] == 1
     np.testing.assert_allclose(second["peak"].values, 2.0 * first["peak"].values)
-    again = run_study(st2, parallel=False, checkpoint_dir=tmp_path / "ck")
-    assert again.attrs["n_from_checkpoint"] == 10
+    with pytest.warns(StaleCheckpointWarning, match="1 other version"):   # still there
+        again = run_study(st2, parallel=False, checkpoint_dir=tmp_path / "ck")
+    assert again.attrs["n_from_checkpoint"] == 10 and again.attrs["n_computed"] == 0
 
 
 def test_package_version_is_part_of_the_key(monkeypatch):
