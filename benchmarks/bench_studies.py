@@ -19,7 +19,7 @@ cases per minute of each mode, the speed-ups, the *efficiency* = Dask speed-up /
 (target >= 0.9), CPU per case, and the load average. Medians over ``--repeat``
 repetitions; the cluster start-up is reported separately.
 
-    python benchmarks/bench_studies.py [--cases 24] [--duration 3.5] [--workers 2] [--repeat 3]
+    python benchmarks/bench_studies.py [--cases 96] [--duration 3.5] [--workers 2] [--repeat 5]
 """
 
 from __future__ import annotations
@@ -89,10 +89,10 @@ def plain_pair(n, duration, ctx):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cases", type=int, default=24)
+    ap.add_argument("--cases", type=int, default=96)
     ap.add_argument("--duration", type=float, default=3.5, help="simulated s per case")
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--repeat", type=int, default=3, help="repetitions (medians reported)")
+    ap.add_argument("--repeat", type=int, default=5, help="repetitions (medians reported)")
     args = ap.parse_args(argv)
     import distributed
 

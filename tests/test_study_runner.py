@@ -310,6 +310,29 @@ def test_parallel_local_cluster_matches_serial(tmp_path, serial_reference):
     assert len(list((tmp_path / "ck" / "cases").glob("*.npz"))) == 12
 
 
+def test_short_cases_go_to_the_workers_in_batches(tmp_path, client):
+    distributed = pytest.importorskip("distributed")
+    grid = {"k_seat": list(np.linspace(30e3, 150e3, 6)),
+            "b_seat": list(np.linspace(400.0, 2400.0, 10))}               # 60 cases of ~0.1 ms
+    with distributed.get_task_stream(client) as stream:
+        ds = grid_study(grid=grid).run(scheduler=client, checkpoint_dir=tmp_path / "ck")
+    tasks = [t for t in stream.data if str(t["key"]).startswith("grid-")]
+    assert 8 <= len(tasks) < 30          # the first window case by case, then batches
+    xr.testing.assert_equal(result_vars(ds), result_vars(reference(grid)))
+    assert len(list((tmp_path / "ck" / "cases").glob("*.npz"))) == 60
+
+
+def test_batch_size_rule():
+    from passenger_ocp.studies.runner import _BATCH_MAX, _BATCH_TARGET_S, _batch_size
+
+    assert _batch_size([], 1000, 2) == 1                       # duration not yet known
+    assert _batch_size([0.06], 1000, 2) == math.ceil(_BATCH_TARGET_S / 0.06)
+    assert _batch_size([1e-5], 1000, 2) == _BATCH_MAX
+    assert _batch_size([2.0], 1000, 2) == 1                    # long cases one by one
+    assert _batch_size([1e-5], 12, 2) == 3                     # two tasks per worker left
+    assert _batch_size([1e-5], 3, 2) == 1
+
+
 def test_existing_scheduler_by_address_matches_serial(tmp_path, client, serial_reference):
     address = client.scheduler.address
     ds = grid_study().run(scheduler=address, checkpoint_dir=tmp_path / "ck")

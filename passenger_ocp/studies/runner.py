@@ -29,6 +29,7 @@ derived from the study seed and its index (:func:`~.spec.case_seed`).
 from __future__ import annotations
 
 import datetime
+import itertools
 import logging
 import math
 import numbers
@@ -75,6 +76,8 @@ LOCAL_CLUSTER_CONFIG = {"distributed.worker.profile.enabled": False}
 _log = logging.getLogger(__name__)
 _TRACEBACK_LIMIT = 20_000
 _POLL_S = 2.0             # how often a parallel run checks that the cluster has workers
+_BATCH_TARGET_S = 0.25    # s: short cases go to a worker in batches lasting about this long
+_BATCH_MAX = 16           # cases per Dask task at most
 _PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__))
 
 
@@ -141,7 +144,7 @@ def _invalid_reasons(raw, values):
 def execute_case(evaluate: Callable[[dict, int], Mapping[str, Any]], case_key: str, index: int,
                  arguments: dict[str, Any], seed: int, metrics: Sequence[str], *,
                  retries: int = 0) -> CaseResult:
-    """Evaluate one case, catching its failures; the unit of work sent to workers.
+    """Evaluate one case, catching its failures (what a worker runs for every case).
 
     Parameters
     ----------
@@ -199,13 +202,26 @@ def execute_case(evaluate: Callable[[dict, int], Mapping[str, Any]], case_key: s
                       started_utc=started, finished_utc=_utc_now(), worker=worker)
 
 
-def _execute_remote(evaluate, case_key, index, arguments, seed, metrics, retries, threads):
-    # positional wrapper: Client.submit reserves the keywords `key` and `retries`
+def _execute_remote(evaluate, cases, metrics, retries, threads):
+    # one Dask task: a batch of (key, index, arguments, seed), evaluated in order;
+    # positional arguments because Client.submit reserves the keywords `key` and `retries`
     from ..threads import thread_limit
 
     with thread_limit(threads):
-        return execute_case(evaluate, case_key, index, arguments, seed, metrics,
-                            retries=retries)
+        return [execute_case(evaluate, key, index, arguments, seed, metrics, retries=retries)
+                for key, index, arguments, seed in cases]
+
+
+def _batch_size(durations: Sequence[float], remaining: int, nthreads: int) -> int:
+    """Cases per Dask task: 1 until a case's duration is known, then enough short cases
+    for a task of about ``_BATCH_TARGET_S`` (at most ``_BATCH_MAX``), while leaving at
+    least two tasks per worker among the cases not yet submitted."""
+    if not durations:
+        return 1
+    mean = max(sum(durations) / len(durations), 1e-6)
+    size = min(math.ceil(_BATCH_TARGET_S / mean), _BATCH_MAX,
+               remaining // (2 * max(nthreads, 1)))
+    return max(1, size)
 
 
 # --------------------------------------------------------------------------------------
@@ -392,14 +408,20 @@ def _run_parallel(study, pending, accept, *, client, retries, worker_timeout, th
     # results come with the completions (one transfer per batch, not one per case)
     ac = distributed.as_completed(loop=client.loop, with_results=True, raise_errors=False)
 
+    durations = []
+    left = [len(pending)]
+
     def submit_next():
-        case = next(todo, None)
-        if case is None:
+        size = _batch_size(durations, left[0], nthreads)
+        batch = list(itertools.islice(todo, size))
+        if not batch:
             return
-        fut = client.submit(_execute_remote, study.evaluate, case.key, case.index,
-                            case.arguments, case.seed, study.metrics, retries, threads,
-                            key=f"{study.name}-{case.key}", pure=False)
-        in_flight[fut.key] = (fut, case)
+        left[0] -= len(batch)
+        key = f"{study.name}-{batch[0].key}" + (f"+{len(batch) - 1}" if len(batch) > 1 else "")
+        fut = client.submit(_execute_remote, study.evaluate,
+                            [(c.key, c.index, c.arguments, c.seed) for c in batch],
+                            study.metrics, retries, threads, key=key, pure=False)
+        in_flight[fut.key] = (fut, batch)
         ac.add(fut)
 
     no_workers_since = None
@@ -426,18 +448,22 @@ def _run_parallel(study, pending, accept, *, client, retries, worker_timeout, th
                         "again to resume")
                 continue
             for fut, result in done:
-                _, case = in_flight.pop(fut.key)
+                _, batch = in_flight.pop(fut.key)
                 if isinstance(result, killed_worker):
-                    result = CaseResult(key=case.key, index=case.index, status="failed",
-                                        error=f"KilledWorker: {result}", attempts=1,
-                                        finished_utc=_utc_now(), persist=False)
+                    result = [CaseResult(key=case.key, index=case.index, status="failed",
+                                         error=f"KilledWorker: {result}", attempts=1,
+                                         finished_utc=_utc_now(), persist=False)
+                              for case in batch]
                 elif isinstance(result, BaseException):
                     raise StudyError(
-                        f"{_describe(case.index, case.arguments)} could not be run on the "
-                        f"Dask cluster ({type(result).__name__}: {result}); finished cases "
-                        "are checkpointed, run the study again to resume") from result
+                        f"{_describe(batch[0].index, batch[0].arguments)} could not be run "
+                        f"on the Dask cluster ({type(result).__name__}: {result}); finished "
+                        "cases are checkpointed, run the study again to resume") from result
+                else:
+                    durations.extend(r.duration_s for r in result)
                 fut.release()
-                accept(case, result)
+                for case, case_result in zip(batch, result):
+                    accept(case, case_result)
                 submit_next()
     finally:
         if in_flight:
