@@ -68,7 +68,9 @@ def test_project_metadata_and_the_studies_extra():
 
     meta = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
     assert "urls" not in meta
-    assert meta["readme"] == "README.md" and meta["license"] == {"text": "BSD-3-Clause"}
+    assert meta["readme"] == "README.md" and meta["license"] == "BSD-3-Clause"
+    assert meta["license-files"] == ["LICENSE"] and (REPO / "LICENSE").is_file()
+    assert not any(c.startswith("License ::") for c in meta["classifiers"])
     deps = " ".join(meta["dependencies"])
     for name in ("dask", "distributed", "xarray", "h5netcdf", "h5py"):
         assert name not in deps
