@@ -325,12 +325,13 @@ def test_short_cases_go_to_the_workers_in_batches(tmp_path, client):
 def test_batch_size_rule():
     from passenger_ocp.studies.runner import _BATCH_MAX, _BATCH_TARGET_S, _batch_size
 
-    assert _batch_size([], 1000, 2) == 1                       # duration not yet known
-    assert _batch_size([0.06], 1000, 2) == math.ceil(_BATCH_TARGET_S / 0.06)
-    assert _batch_size([1e-5], 1000, 2) == _BATCH_MAX
-    assert _batch_size([2.0], 1000, 2) == 1                    # long cases one by one
-    assert _batch_size([1e-5], 12, 2) == 3                     # two tasks per worker left
-    assert _batch_size([1e-5], 3, 2) == 1
+    assert _batch_size(None, 1000, 2) == 1                     # duration not yet known
+    assert _batch_size(0.06, 1000, 2) == math.ceil(_BATCH_TARGET_S / 0.06)
+    assert _batch_size(1e-5, 1000, 2) == _BATCH_MAX
+    assert _batch_size(0.0, 1000, 2) == _BATCH_MAX             # instantaneous cases
+    assert _batch_size(2.0, 1000, 2) == 1                      # long cases one by one
+    assert _batch_size(1e-5, 12, 2) == 3                       # two tasks per worker left
+    assert _batch_size(1e-5, 3, 2) == 1
 
 
 def test_existing_scheduler_by_address_matches_serial(tmp_path, client, serial_reference):

@@ -28,8 +28,8 @@ derived from the study seed and its index (:func:`~.spec.case_seed`).
 
 from __future__ import annotations
 
+import collections
 import datetime
-import itertools
 import logging
 import math
 import numbers
@@ -212,15 +212,14 @@ def _execute_remote(evaluate, cases, metrics, retries, threads):
                 for key, index, arguments, seed in cases]
 
 
-def _batch_size(durations: Sequence[float], remaining: int, nthreads: int) -> int:
-    """Cases per Dask task: 1 until a case's duration is known, then enough short cases
-    for a task of about ``_BATCH_TARGET_S`` (at most ``_BATCH_MAX``), while leaving at
-    least two tasks per worker among the cases not yet submitted."""
-    if not durations:
+def _batch_size(mean_duration: float | None, remaining: int, nthreads: int) -> int:
+    """Cases per Dask task: 1 while no case's duration (s) is known, then enough short
+    cases for a task of about ``_BATCH_TARGET_S`` (at most ``_BATCH_MAX``), while leaving
+    at least two tasks per worker thread among the ``remaining`` cases not yet submitted."""
+    if mean_duration is None:
         return 1
-    mean = max(sum(durations) / len(durations), 1e-6)
-    size = min(math.ceil(_BATCH_TARGET_S / mean), _BATCH_MAX,
-               remaining // (2 * max(nthreads, 1)))
+    size = min(math.ceil(_BATCH_TARGET_S / max(mean_duration, 1e-6)), _BATCH_MAX,
+               remaining // (2 * nthreads))
     return max(1, size)
 
 
@@ -403,20 +402,19 @@ def _run_parallel(study, pending, accept, *, client, retries, worker_timeout, th
         from distributed.scheduler import KilledWorker as killed_worker
     nthreads = max(1, sum(client.nthreads().values()))
     window = max(8, 4 * nthreads)
-    todo = iter(pending)
+    todo = collections.deque(pending)
     in_flight = {}
     # results come with the completions (one transfer per batch, not one per case)
     ac = distributed.as_completed(loop=client.loop, with_results=True, raise_errors=False)
 
-    durations = []
-    left = [len(pending)]
+    time_done, n_done = 0.0, 0      # evaluation time of the finished cases, their number
 
     def submit_next():
-        size = _batch_size(durations, left[0], nthreads)
-        batch = list(itertools.islice(todo, size))
+        mean = time_done / n_done if n_done else None
+        batch = [todo.popleft()
+                 for _ in range(min(_batch_size(mean, len(todo), nthreads), len(todo)))]
         if not batch:
             return
-        left[0] -= len(batch)
         key = f"{study.name}-{batch[0].key}" + (f"+{len(batch) - 1}" if len(batch) > 1 else "")
         fut = client.submit(_execute_remote, study.evaluate,
                             [(c.key, c.index, c.arguments, c.seed) for c in batch],
@@ -460,7 +458,8 @@ def _run_parallel(study, pending, accept, *, client, retries, worker_timeout, th
                         f"on the Dask cluster ({type(result).__name__}: {result}); finished "
                         "cases are checkpointed, run the study again to resume") from result
                 else:
-                    durations.extend(r.duration_s for r in result)
+                    time_done += sum(r.duration_s for r in result)
+                    n_done += len(result)
                 fut.release()
                 for case, case_result in zip(batch, result):
                     accept(case, case_result)
